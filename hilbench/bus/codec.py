@@ -1,0 +1,372 @@
+"""The bench codec: typed messages <-> ``can.Message``, all packing through cantools.
+
+One :class:`Codec` per node (it holds that node's transmit alive counters and receive counter
+state; it is not meant to be shared between threads).  The database is loaded once per path
+(``cantools.database.load_file(path, strict=True)``) and cached.
+
+Encoding refuses any value outside its DBC range, NaN or infinite, with a :class:`BusError`
+naming the message and the signal.  E2E frames get their alive counter and CRC filled in
+(:mod:`hilbench.bus.e2e`); decoding reports the CRC and counter verdict in ``msg.e2e`` and
+never drops a frame.  Timestamp and sequence wrap helpers live in :mod:`hilbench.bus.wrap`
+and are re-exported here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import can
+import cantools
+from cantools.database.can import Database
+from cantools.database.can import Message as DbcMessage
+from cantools.database.errors import UnsupportedDatabaseFormatError
+
+from hilbench.bus.e2e import COUNTER_MODULO, CounterTracker, e2e_crc
+from hilbench.bus.messages import (
+    BusMessage,
+    ClockAck,
+    ClockTick,
+    E2EMessage,
+    FieldKind,
+    FieldSpec,
+    GwDiag,
+    Heartbeat,
+    NodeId,
+    SbwArrival,
+    SbwStatus,
+    SbwStatusEcho,
+    SbwStatusMailbox,
+    SbwTargetAngle,
+    VcuTargetAngle,
+    VehHeading,
+    VehPosition,
+    VehStamp,
+    VehSteering,
+    VehVelocity,
+)
+from hilbench.bus.wrap import s_to_wire_us, unwrap_s, unwrap_seq, unwrap_us, wrap_seq
+from hilbench.errors import BusError
+
+__all__ = [
+    "DEFAULT_DBC",
+    "FORWARDS",
+    "Codec",
+    "load_database",
+    "unwrap_s",
+    "unwrap_seq",
+    "unwrap_us",
+    "wrap_seq",
+]
+
+DEFAULT_DBC = Path(__file__).resolve().parents[2] / "dbc" / "hilbench.dbc"
+
+#: Gateway forwards: source frame -> forwarded frame (payload bytes identical).
+FORWARDS: dict[str, str] = {"VCU_TargetAngle": "SBW_TargetAngle"}
+
+_CRC = "CRC"
+_ALIVE = "AliveCounter"
+_FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+# frame name -> (message class, fields fixed by the frame rather than carried as signals)
+_CLASSES: dict[str, tuple[type[BusMessage], dict[str, Any]]] = {
+    "CLK_Tick": (ClockTick, {}),
+    **{f"CLK_Ack_{n.name}": (ClockAck, {}) for n in NodeId},
+    "VCU_TargetAngle": (VcuTargetAngle, {}),
+    "SBW_TargetAngle": (SbwTargetAngle, {}),
+    "SBW_Status": (SbwStatus, {}),
+    "SBW_StatusEcho": (SbwStatusEcho, {}),
+    "SBW_StatusMailbox": (SbwStatusMailbox, {}),
+    "SBW_Arrival": (SbwArrival, {}),
+    "VEH_Stamp": (VehStamp, {}),
+    "VEH_Position": (VehPosition, {}),
+    "VEH_Heading": (VehHeading, {}),
+    "VEH_Velocity": (VehVelocity, {}),
+    "VEH_Steering": (VehSteering, {}),
+    "GW_Diag": (GwDiag, {}),
+    **{f"HB_{n.name}": (Heartbeat, {"node": n}) for n in NodeId},
+}
+
+
+@dataclass(frozen=True, slots=True)
+class _Frame:
+    """Everything the codec needs about one DBC message, derived once."""
+
+    name: str
+    message: DbcMessage
+    cls: type[BusMessage]
+    fixed: dict[str, Any]
+    brs: bool
+    data_id: int | None  # None: not E2E-protected
+    crc_byte: int
+
+
+def _attr(message: DbcMessage, name: str) -> Any:
+    attrs = message.dbc.attributes if message.dbc is not None else {}
+    return attrs[name].value if name in attrs else None
+
+
+def _check_layout(path: str, message: DbcMessage) -> _Frame:
+    name = message.name
+    if name not in _CLASSES:
+        raise BusError(f"{path}: message {name} has no message class in hilbench.bus.messages")
+    cls, fixed = _CLASSES[name]
+    signals = {s.name: s for s in message.signals}
+    for spec in cls.FIELDS:
+        if spec.signal not in signals:
+            raise BusError(f"{path}: {name} lacks signal {spec.signal} (field {spec.attr})")
+    if message.is_fd and message.length not in _FD_LENGTHS:
+        raise BusError(f"{path}: {name}: {message.length} bytes is not a CAN FD length")
+    data_id = None
+    crc_byte = -1
+    if issubclass(cls, E2EMessage):
+        crc, alive = signals.get(_CRC), signals.get(_ALIVE)
+        if crc is None or alive is None:
+            raise BusError(f"{path}: E2E message {name} needs signals {_CRC} and {_ALIVE}")
+        if crc.length != 8 or crc.start % 8 or crc.byte_order != "little_endian":
+            raise BusError(f"{path}: {name}.{_CRC} must be one whole byte")
+        if alive.length != 4:
+            raise BusError(f"{path}: {name}.{_ALIVE} must be 4 bits")
+        data_id = _attr(message, "E2EDataId")
+        if data_id is None:
+            raise BusError(f"{path}: E2E message {name} has no E2EDataId attribute")
+        crc_byte = crc.start // 8
+    return _Frame(
+        name=name,
+        message=message,
+        cls=cls,
+        fixed=fixed,
+        brs=bool(message.is_fd and int(_attr(message, "CANFD_BRS") or 0)),
+        data_id=None if data_id is None else int(data_id),
+        crc_byte=crc_byte,
+    )
+
+
+@lru_cache(maxsize=8)
+def _load(path: str) -> tuple[Database, dict[str, _Frame]]:
+    try:
+        db = cantools.database.load_file(path, strict=True)
+    except (OSError, UnsupportedDatabaseFormatError, ValueError) as exc:
+        raise BusError(f"{path}: cannot load the DBC: {exc}") from exc
+    if not isinstance(db, Database):
+        raise BusError(f"{path}: not a CAN database")
+    frames = {m.name: _check_layout(path, m) for m in db.messages}
+    return db, frames
+
+
+def load_database(path: str | Path = DEFAULT_DBC) -> Database:
+    """The cantools database of ``path`` (strict load, layout checked, cached per path)."""
+    return _load(str(Path(path).resolve()))[0]
+
+
+def _as_int(value: object) -> int:
+    if isinstance(value, int | float):
+        return int(value)
+    raise BusError(f"expected a number, got {value!r}")
+
+
+def _fail(frame: str, signal: str, why: str) -> BusError:
+    return BusError(f"{frame}.{signal}: {why}")
+
+
+class Codec:
+    """Encode/decode bench messages with the DBC (default ``dbc/hilbench.dbc``).
+
+    ``max_counter_delta`` is the receive tolerance of the alive-counter check (1: every frame
+    must advance the counter by exactly one).
+    """
+
+    def __init__(self, dbc_path: str | Path = DEFAULT_DBC, *, max_counter_delta: int = 1) -> None:
+        self._db, self._by_name = _load(str(Path(dbc_path).resolve()))
+        self._by_id = {
+            (f.message.frame_id, f.message.is_extended_frame): f for f in self._by_name.values()
+        }
+        self._tx_alive: dict[str, int] = {}
+        self._rx = CounterTracker(max_counter_delta)
+
+    @property
+    def database(self) -> Database:
+        """The underlying (shared, read-only) cantools database."""
+        return self._db
+
+    def frame_id(self, name: str) -> int:
+        """Arbitration id of DBC message ``name``."""
+        return self._frame(name).message.frame_id
+
+    def frame_name(self, frame_id: int, is_extended: bool = False) -> str | None:
+        """DBC message name of an arbitration id, or None if it is not ours."""
+        f = self._by_id.get((frame_id, is_extended))
+        return None if f is None else f.name
+
+    def reset_counters(self) -> None:
+        """Restart every transmit alive counter at 0 and forget the receive counters."""
+        self._tx_alive.clear()
+        self._rx.reset()
+
+    # --- encode -----------------------------------------------------------------------------
+
+    def encode(self, msg: BusMessage, *, timestamp: float = 0.0) -> can.Message:
+        """``msg`` as a ``can.Message`` (CRC and, unless ``msg.alive`` is set, counter filled).
+
+        Raises :class:`BusError` naming message and signal for a value out of the DBC range,
+        NaN, infinite or of the wrong type.
+        """
+        name = msg.frame_name()
+        frame = self._frame(name)
+        if not isinstance(msg, frame.cls):
+            raise BusError(f"{name}: expected a {frame.cls.__name__}, got {type(msg).__name__}")
+        values = {
+            spec.signal: self._to_wire(frame, spec, getattr(msg, spec.attr)) for spec in msg.FIELDS
+        }
+        if frame.data_id is not None and isinstance(msg, E2EMessage):
+            alive = msg.alive if msg.alive is not None else self._tx_alive.get(name, 0)
+            if isinstance(alive, bool) or not isinstance(alive, int) or not 0 <= alive < 16:
+                raise _fail(name, _ALIVE, f"expected an int in 0..15, got {alive!r}")
+            values[_ALIVE] = alive
+            values[_CRC] = 0
+            values[_CRC] = e2e_crc(
+                frame.data_id, self._without_crc(frame, self._pack(frame, values))
+            )
+            data = self._pack(frame, values)
+            self._tx_alive[name] = (alive + 1) % COUNTER_MODULO
+        else:
+            data = self._pack(frame, values)
+        m = frame.message
+        return can.Message(
+            timestamp=timestamp,
+            arbitration_id=m.frame_id,
+            is_extended_id=m.is_extended_frame,
+            is_fd=m.is_fd,
+            bitrate_switch=frame.brs,
+            dlc=len(data),
+            data=data,
+        )
+
+    def forward(self, frame: can.Message, *, timestamp: float | None = None) -> can.Message:
+        """The gateway's forward of ``frame``: same payload bytes under the forward's ID.
+
+        Only the frames in :data:`FORWARDS` (VCU_TargetAngle -> SBW_TargetAngle) forward; the
+        E2E data id of both is the same, so the CRC stays valid.
+        """
+        source = self.frame_name(frame.arbitration_id, frame.is_extended_id)
+        if source not in FORWARDS or frame.is_remote_frame or frame.is_error_frame:
+            raise BusError(
+                f"frame 0x{frame.arbitration_id:X} ({source}) is not a forwardable "
+                f"frame; forwardable: {', '.join(FORWARDS)}"
+            )
+        target = self._frame(FORWARDS[source]).message
+        return can.Message(
+            timestamp=frame.timestamp if timestamp is None else timestamp,
+            arbitration_id=target.frame_id,
+            is_extended_id=target.is_extended_frame,
+            is_fd=frame.is_fd,
+            bitrate_switch=frame.bitrate_switch,
+            dlc=frame.dlc,
+            data=bytes(frame.data),
+        )
+
+    # --- decode -----------------------------------------------------------------------------
+
+    def decode(self, frame: can.Message) -> BusMessage | None:
+        """The typed message of ``frame``, or None for an ID (or error/remote frame) not ours.
+
+        E2E messages carry ``alive`` and ``e2e`` (CRC and counter verdict); a frame with a bad
+        CRC is still returned.  A frame of ours with the wrong length raises :class:`BusError`.
+        """
+        if frame.is_error_frame or frame.is_remote_frame:
+            return None
+        f = self._by_id.get((frame.arbitration_id, frame.is_extended_id))
+        if f is None:
+            return None
+        data = bytes(frame.data)
+        if len(data) != f.message.length:
+            raise BusError(f"{f.name}: expected {f.message.length} data bytes, got {len(data)}")
+        try:
+            values = f.message.decode(data, decode_choices=False, scaling=True)
+        except (cantools.database.DecodeError, ValueError) as exc:
+            raise BusError(f"{f.name}: cannot decode {data.hex().upper()}: {exc}") from exc
+        if not isinstance(values, dict):
+            raise BusError(f"{f.name}: unexpected container frame")
+        kwargs: dict[str, Any] = {
+            spec.attr: self._from_wire(spec, values[spec.signal]) for spec in f.cls.FIELDS
+        }
+        kwargs.update(f.fixed)
+        if f.data_id is not None:
+            alive = _as_int(values[_ALIVE])
+            crc_ok = e2e_crc(f.data_id, self._without_crc(f, data)) == _as_int(values[_CRC])
+            kwargs["alive"] = alive
+            kwargs["e2e"] = self._rx.check(f.name, alive, crc_ok)
+        return f.cls(**kwargs)
+
+    # --- internals --------------------------------------------------------------------------
+
+    def _frame(self, name: str) -> _Frame:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise BusError(f"no message {name!r} in the DBC") from None
+
+    @staticmethod
+    def _without_crc(frame: _Frame, data: bytes) -> bytes:
+        return data[: frame.crc_byte] + data[frame.crc_byte + 1 :]
+
+    @staticmethod
+    def _pack(frame: _Frame, values: dict[str, int | float]) -> bytes:
+        try:
+            return bytes(frame.message.encode(values, scaling=True, padding=False, strict=True))
+        except (cantools.database.EncodeError, ValueError, KeyError, OverflowError) as exc:
+            raise BusError(f"{frame.name}: cannot encode: {exc}") from exc
+
+    @staticmethod
+    def _to_wire(frame: _Frame, spec: FieldSpec, value: Any) -> int | float:
+        sig = frame.message.get_signal_by_name(spec.signal)
+        kind = spec.kind
+        if kind is FieldKind.BOOL:
+            if not isinstance(value, bool):
+                raise _fail(frame.name, spec.signal, f"expected a bool, got {value!r}")
+            return int(value)
+        if kind is FieldKind.STAMP:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise _fail(frame.name, spec.signal, f"expected seconds, got {value!r}")
+            if not math.isfinite(value):
+                raise _fail(frame.name, spec.signal, f"timestamp is not finite: {value!r}")
+            return s_to_wire_us(value)
+        if kind in (FieldKind.WRAP, FieldKind.SAT, FieldKind.ENUM):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise _fail(frame.name, spec.signal, f"expected an int, got {value!r}")
+            if value < 0:
+                raise _fail(frame.name, spec.signal, f"must be >= 0, got {value}")
+            if kind is FieldKind.WRAP:
+                return value % (1 << sig.length)
+            if kind is FieldKind.SAT:
+                return value if sig.maximum is None else min(value, int(sig.maximum))
+            raw: int | float = int(value)
+        else:  # PHYS, DURATION
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise _fail(frame.name, spec.signal, f"expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise _fail(frame.name, spec.signal, f"value is not finite: {value!r}")
+            raw = round(value * 1e6) if kind is FieldKind.DURATION else float(value)
+        lo, hi = sig.minimum, sig.maximum
+        if (lo is not None and raw < lo) or (hi is not None and raw > hi):
+            unit = f" {sig.unit}" if sig.unit else ""
+            raise _fail(
+                frame.name, spec.signal, f"value {raw!r}{unit} out of range [{lo}, {hi}]{unit}"
+            )
+        return raw
+
+    @staticmethod
+    def _from_wire(spec: FieldSpec, value: Any) -> Any:
+        kind = spec.kind
+        if kind is FieldKind.PHYS:
+            return float(value)
+        if kind in (FieldKind.STAMP, FieldKind.DURATION):
+            return int(value) * 1e-6
+        if kind is FieldKind.BOOL:
+            return bool(value)
+        if kind is FieldKind.ENUM and spec.enum is not None:
+            return spec.enum(int(value))
+        return int(value)

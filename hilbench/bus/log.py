@@ -1,0 +1,157 @@
+"""candump ``-L`` log files: a streaming writer (a ``can.Listener``) and a reader.
+
+One line per frame, exactly as can-utils' ``candump -L`` writes it::
+
+    (1700000000.123456) vcan0 123#DEADBEEF      classic data frame (3 hex digits: 11-bit ID)
+    (1700000000.123456) vcan0 12345678#00       extended ID (8 hex digits)
+    (1700000000.123456) vcan0 123#R             remote frame (R<dlc> when dlc > 0)
+    (1700000000.123456) vcan0 0A0##1A1B2...     CAN FD, one hex flag digit (1 BRS, 2 ESI)
+
+``canplayer``, ``log2asc``, ``cantools decode`` and python-can's ``CanutilsLogReader`` read it.
+In lockstep the stamp is virtual: pass ``clock`` (returning the virtual time t in s) and the
+line stamp is ``epoch + t``, computed in integer microseconds, so a log is byte-for-byte
+deterministic.  Otherwise the frame's own ``timestamp`` is written.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import TracebackType
+from typing import TextIO
+
+import can
+from can.io.canutils import CanutilsLogReader
+
+from hilbench.errors import BusError
+
+__all__ = ["VIRTUAL_EPOCH_S", "CandumpLogWriter", "format_candump_line", "read_candump_log"]
+
+#: Base epoch of virtual log stamps: 2023-11-14T22:13:20Z (absolute, so tools treat the stamps
+#: as wall-clock ones; a fixed value, so logs are reproducible).
+VIRTUAL_EPOCH_S = 1_700_000_000
+
+_CAN_ERR_FLAG = 0x20000000
+_CANFD_BRS = 0x01
+_CANFD_ESI = 0x02
+
+
+def _stamp(us: int) -> str:
+    sec, frac = divmod(us, 1_000_000)
+    return f"({sec}.{frac:06d})"
+
+
+def format_candump_line(msg: can.Message, channel: str, stamp_us: int) -> str:
+    """One ``candump -L`` line (with the trailing ``\\n``) for ``msg`` at ``stamp_us`` (us)."""
+    if msg.is_error_frame:
+        ident = f"{_CAN_ERR_FLAG | (msg.arbitration_id & 0x1FFFFFFF):08X}"
+    elif msg.is_extended_id:
+        ident = f"{msg.arbitration_id:08X}"
+    else:
+        ident = f"{msg.arbitration_id:03X}"
+    if msg.is_remote_frame:
+        body = "#R" + (f"{msg.dlc:X}" if msg.dlc else "")
+    elif msg.is_fd:
+        flags = (_CANFD_BRS if msg.bitrate_switch else 0) | (
+            _CANFD_ESI if msg.error_state_indicator else 0
+        )
+        body = f"##{flags:X}{bytes(msg.data).hex().upper()}"
+    else:
+        body = f"#{bytes(msg.data).hex().upper()}"
+    return f"{_stamp(stamp_us)} {channel} {ident}{body}\n"
+
+
+class CandumpLogWriter(can.Listener):
+    """Streams every frame to ``path`` in ``candump -L`` format.
+
+    ``channel_name`` is written as the interface of every line.  ``clock`` (virtual time in
+    s) and ``epoch_s`` make deterministic stamps; without ``clock`` the frame's
+    ``timestamp`` is used.  The file is flushed every ``flush_every`` frames and on close,
+    so a crash loses at most that many lines.  Thread-safe (a ``can.Notifier`` may call it).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        channel_name: str = "vcan0",
+        *,
+        clock: Callable[[], float] | None = None,
+        epoch_s: int = VIRTUAL_EPOCH_S,
+        flush_every: int = 16,
+    ) -> None:
+        if not channel_name or any(c.isspace() for c in channel_name):
+            raise BusError(f"candump channel name must be one word, got {channel_name!r}")
+        self.path = Path(path)
+        self.channel_name = channel_name
+        self._clock = clock
+        self._epoch_us = int(epoch_s) * 1_000_000
+        self._flush_every = max(1, flush_every)
+        self._lock = threading.Lock()
+        self._pending = 0
+        self.frames = 0
+        try:
+            self._file: TextIO | None = self.path.open("w", encoding="ascii", newline="\n")
+        except OSError as exc:
+            raise BusError(f"cannot open candump log {self.path}: {exc}") from exc
+
+    def on_message_received(self, msg: can.Message) -> None:
+        """Write one frame (the ``can.Listener`` hook)."""
+        if self._clock is not None:
+            stamp_us = self._epoch_us + round(self._clock() * 1e6)
+        else:
+            stamp_us = round(msg.timestamp * 1e6)
+        line = format_candump_line(msg, self.channel_name, stamp_us)
+        with self._lock:
+            if self._file is None:
+                raise BusError(f"candump log {self.path} is closed")
+            self._file.write(line)
+            self.frames += 1
+            self._pending += 1
+            if self._pending >= self._flush_every:
+                self._file.flush()
+                self._pending = 0
+
+    def write(self, msg: can.Message) -> None:
+        """Alias of :meth:`on_message_received`."""
+        self.on_message_received(msg)
+
+    def flush(self) -> None:
+        """Flush written lines to the OS."""
+        with self._lock:
+            if self._file is not None:
+                self._file.flush()
+                self._pending = 0
+
+    def stop(self) -> None:
+        """Flush and close (idempotent; the ``can.Listener`` hook)."""
+        with self._lock:
+            if self._file is not None:
+                self._file.close()
+                self._file = None
+
+    close = stop
+
+    def __enter__(self) -> CandumpLogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+def read_candump_log(path: str | Path) -> Iterator[can.Message]:
+    """The frames of a ``candump -L`` log, in order (python-can's ``CanutilsLogReader``).
+
+    Streams the file; the stamps are the logged ones (s).
+    """
+    try:
+        reader = CanutilsLogReader(str(path))
+    except OSError as exc:
+        raise BusError(f"cannot read candump log {path}: {exc}") from exc
+    with reader:
+        yield from reader

@@ -1,0 +1,43 @@
+"""The hilbench command line (typer): one module per command, registered here."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from hilbench import __version__
+from hilbench.cli.sim import sim
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    no_args_is_help=True,
+    help="hilbench: HIL steering bench over CAN (UM-AMPC).",
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"hilbench {__version__}")
+        raise typer.Exit
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """hilbench: reproduce Luan et al. (IEEE TVT 2020) on a CAN bench."""
+
+
+app.command("sim")(sim)
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,100 @@
+"""``hilbench sim``: the deterministic in-process simulation of a scenario."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.scenario import load_scenario
+from hilbench.sim.runner import simulate
+
+__all__ = ["metrics_table", "sim"]
+
+
+def metrics_table(m: dict[str, object], title: str) -> Table:
+    """The short summary table every run prints."""
+    t = Table(title=title, show_header=True, header_style="bold")
+    t.add_column("metric")
+    t.add_column("mean", justify="right")
+    t.add_column("peak", justify="right")
+    t.add_column("rms", justify="right")
+    for key, label in (
+        ("tracking_error_m", "tracking error [m]"),
+        ("yaw_rate_error_rad_s", "yaw-rate error [rad/s]"),
+        ("sideslip_error_rad", "sideslip error [rad]"),
+    ):
+        v = m.get(key)
+        if isinstance(v, dict):
+            t.add_row(label, *(f"{v.get(f, float('nan')):.4g}" for f in ("mean", "peak", "rms")))
+    d = m.get("delay_s")
+    if isinstance(d, dict):
+        t.add_row(
+            "drawn delay [ms]",
+            f"{1e3 * d['mean']:.3g}",
+            f"{1e3 * d['max']:.3g}",
+            f"p99 {1e3 * d['p99']:.3g}",
+        )
+    s = m.get("solver_ms")
+    if isinstance(s, dict) and s.get("p50") is not None:
+        t.add_row(
+            "solver [ms]", f"p50 {s['p50']:.3g}", f"max {s['max']:.3g}", f"p99 {s['p99']:.3g}"
+        )
+    t.caption = (
+        f"controller {m.get('controller')}, seed {m.get('seed')}, "
+        f"solver failures {m.get('solver_failures')}, "
+        f"overwritten commands {m.get('overwritten_commands')}"
+    )
+    return t
+
+
+@guarded
+def sim(
+    scenario: ScenarioArg,
+    *,
+    out: OutOpt = None,
+    seed: SeedOpt = None,
+    json_out: JsonOpt = False,
+    quiet: QuietOpt = False,
+    reproducible: bool = typer.Option(
+        False,
+        "--reproducible",
+        help="Leave wall-clock solver times out of metrics.json (byte-identical reruns).",
+    ),
+) -> None:
+    """Run SCENARIO in one process (no bus) and write metrics.json, trace.csv, scenario.yaml."""
+    overrides = {} if seed is None else {"seed": seed}
+    scn = load_scenario(scenario, overrides=overrides)
+    out_dir = out if out is not None else Path("runs") / f"{scn.name}-sim-{scn.seed}"
+    show = not (quiet or json_out)
+    with Progress(
+        TextColumn("[bold]sim[/] {task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} periods"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not show,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(scn.name, total=None)
+
+        def tick(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        res = simulate(
+            scn,
+            base_dir=scenario.parent,
+            out_dir=out_dir,
+            include_timing=not reproducible,
+            progress=tick,
+        )
+    if json_out:
+        typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))
+        return
+    if show:
+        console.print(metrics_table(res.metrics, f"{scn.name} (in-process, {res.steps} periods)"))
+        console.print(f"run directory: [bold]{out_dir}[/]")

@@ -1,0 +1,20 @@
+"""Controllers: the linear model, the condensed QP, MPC / AMPC / UM-AMPC / delay predictor."""
+
+from hilbench.control.base import Controller, ControlOutput
+from hilbench.control.delay_estimator import DelayEstimator
+from hilbench.control.horizon import adaptive_horizon
+from hilbench.control.model import ModelParams
+from hilbench.control.predictive import PredictiveController, Strategy
+from hilbench.control.registry import CONTROLLERS, make_controller
+
+__all__ = [
+    "CONTROLLERS",
+    "ControlOutput",
+    "Controller",
+    "DelayEstimator",
+    "ModelParams",
+    "PredictiveController",
+    "Strategy",
+    "adaptive_horizon",
+    "make_controller",
+]

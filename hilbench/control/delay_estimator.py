@@ -1,0 +1,101 @@
+"""Online delay knowledge of the VCU, built only from what the SBW reports back.
+
+Two quantities come from the SBW status frames (``hilbench.delay.types``):
+
+* network delay of each command: arrival time minus send time (``ArrivalReport``);
+* age of the command the SBW applied in each cycle, in controller periods:
+  ``round((latched_s - sent_s) / Ts)`` (``LatchReport``).  The histogram of ages over a sliding
+  window says which past command is active in an interval: the weights of UM-AMPC's uncertain
+  input model.  Its upper quantile is the delay upper bound tau-bar of Eq. 11.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+import numpy.typing as npt
+
+from hilbench.delay.types import DelayFeedback
+from hilbench.scenario.model import DelayEstimatorConfig
+
+__all__ = ["DelayEstimator"]
+
+
+class DelayEstimator:
+    """Sliding-window delay statistics from SBW feedback (no ground truth)."""
+
+    def __init__(self, ts: float, cfg: DelayEstimatorConfig) -> None:
+        self.ts = ts
+        self.cfg = cfg
+        self._ages: deque[int] = deque(maxlen=cfg.window)
+        self._counts = np.zeros(cfg.ceiling_steps + 1, dtype=np.int64)
+        self._net: deque[float] = deque(maxlen=cfg.window)
+        self.last_network_delay_s: float | None = None
+        self.recovered: dict[int, float] = {}
+        """Network delay recovered per command seq (arrival - send), s; bounded to the window."""
+
+    def reset(self) -> None:
+        self._ages.clear()
+        self._counts[:] = 0
+        self._net.clear()
+        self.last_network_delay_s = None
+        self.recovered.clear()
+
+    def update(self, feedback: DelayFeedback) -> None:
+        """Ingest the reports that arrived since the previous controller step."""
+        for a in feedback.arrivals:
+            d = a.arrived_s - a.sent_s
+            self._net.append(d)
+            self.last_network_delay_s = d
+            self.recovered[a.seq] = d
+            if len(self.recovered) > 4 * self.cfg.window:
+                self.recovered.pop(next(iter(self.recovered)))
+        for lr in feedback.latches:
+            if lr.sent_s is None:
+                continue
+            age = math.floor((lr.latched_s - lr.sent_s) / self.ts + 0.5)
+            age = min(max(age, 0), self.cfg.ceiling_steps)
+            if len(self._ages) == self._ages.maxlen:
+                self._counts[self._ages[0]] -= 1
+            self._ages.append(age)
+            self._counts[age] += 1
+
+    @property
+    def observed(self) -> int:
+        """Number of latch reports in the window."""
+        return len(self._ages)
+
+    def bound_steps(self) -> int:
+        """Delay upper bound tau-bar in periods: the window's age quantile, clipped."""
+        lo, hi = self.cfg.floor_steps, self.cfg.ceiling_steps
+        if not self._ages:
+            return lo
+        cum = np.cumsum(self._counts)
+        q = int(np.searchsorted(cum, self.cfg.quantile * cum[-1] - 1e-9))
+        return min(max(q, lo), hi)
+
+    def age_weights(self, bound: int) -> npt.NDArray[np.float64]:
+        """Probability that the active command has age 0..bound (ages above fold into bound)."""
+        w = np.zeros(bound + 1)
+        if not self._ages:
+            w[min(self.cfg.floor_steps, bound)] = 1.0
+            return w
+        c = self._counts.astype(np.float64)
+        w[:] = c[: bound + 1] if bound + 1 <= c.size else np.pad(c, (0, bound + 1 - c.size))
+        w[bound] += c[bound + 1 :].sum()
+        return np.asarray(w / w.sum(), dtype=np.float64)
+
+    def median_age(self) -> int:
+        """Median age of the active command (the delay predictor's fixed delay), periods."""
+        if not self._ages:
+            return self.cfg.floor_steps
+        cum = np.cumsum(self._counts)
+        return int(np.searchsorted(cum, 0.5 * cum[-1] - 1e-9))
+
+    def network_delay_bound_s(self) -> float:
+        """Upper quantile of the recovered network delays in the window, s (Eq. 8's tau)."""
+        if not self._net:
+            return self.cfg.floor_steps * self.ts
+        return float(np.quantile(np.fromiter(self._net, float), self.cfg.quantile))

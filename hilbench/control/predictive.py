@@ -1,0 +1,359 @@
+"""One predictive controller, four strategies: MPC, AMPC, UM-AMPC and a delay predictor.
+
+All four solve the condensed QP of Eq. 17-18 with OSQP:
+
+    min  sum_{j=1}^{Np} |y(j) - y_ref(j)|_Q^2 + sum_{i<Nc} R du_i^2 + rho eps^2
+    s.t. du_min <= du_i <= du_max,  u_min <= u(i) <= u_max,  0 <= eps <= eps_max,
+         |a_y(j)| <= a_y,max + eps                           (soft, slack eps)
+         |beta(j)| <= beta_max, |alpha_f(j)| <= alpha_max   (hard; ``constraints``)
+
+with outputs y = [psi, Y] and the prediction of ``hilbench.control.prediction``.  They differ in
+the horizon (fixed, or Eq. 8 adaptive) and in the input model (delay-free; one fixed delay; the
+uncertain model built from the observed delays).  See docs/modelling.md for the reconstruction.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from hilbench.control.base import ControlOutput
+from hilbench.control.delay_estimator import DelayEstimator
+from hilbench.control.horizon import adaptive_horizon
+from hilbench.control.model import (
+    IDX_PSI,
+    IDX_R,
+    IDX_VY,
+    IDX_Y,
+    NX,
+    DiscreteModel,
+    ModelParams,
+    continuous_jacobian,
+    discretise,
+    input_gamma,
+)
+from hilbench.control.prediction import InputModel, Prediction, predict
+from hilbench.control.qp import DenseQp
+from hilbench.delay.types import DelayFeedback
+from hilbench.scenario.model import ControllerConfig
+from hilbench.track.base import Track
+from hilbench.vehicle.state import VehicleState
+
+__all__ = ["DelayModel", "PredictiveController", "Strategy"]
+
+FloatArray = npt.NDArray[np.float64]
+DelayModel = Literal["none", "fixed", "uncertain"]
+G = 9.81
+
+
+@dataclass(frozen=True, slots=True)
+class Strategy:
+    """What distinguishes the controllers: horizon rule, input model, hard constraints."""
+
+    adaptive_horizon: bool
+    delay_model: DelayModel
+    hard_constraints: bool
+
+
+class PredictiveController:
+    """Set up once; ``step`` once per period.  Never returns NaN (falls back, counts it)."""
+
+    def __init__(
+        self,
+        name: str,
+        cfg: ControllerConfig,
+        strategy: Strategy,
+        *,
+        track: Track,
+        params: ModelParams,
+        ts: float,
+        mu: float = 0.85,
+    ) -> None:
+        self.name = name
+        self.cfg = cfg
+        self.strategy = strategy
+        self.track = track
+        self.params = params
+        self.ts = ts
+        self.u_max = math.radians(cfg.u_max_deg)
+        self.du_max = cfg.du_max_rad_per_s * ts
+        self.ay_max = cfg.constraints.lateral_accel_soft_g * mu * G
+        self.beta_max = math.radians(cfg.constraints.sideslip_max_deg)
+        self.alpha_max = math.radians(cfg.constraints.tyre_slip_max_deg)
+        self.estimator = DelayEstimator(ts, cfg.delay_estimator)
+        self._qps: dict[tuple[int, int, int], DenseQp] = {}
+        self._failures = 0
+        self._relaxations = 0
+        self.reset()
+
+    # -- bookkeeping -------------------------------------------------------------------------
+    def reset(self) -> None:
+        depth = self.cfg.delay_estimator.ceiling_steps + 2
+        self._past = np.zeros(depth)  # u(-1), u(-2), ... (commands sent), rad
+        self._plan: FloatArray | None = None
+        self._failures = 0
+        self._relaxations = 0
+        self.estimator.reset()
+
+    @property
+    def failures(self) -> int:
+        return self._failures
+
+    @property
+    def relaxations(self) -> int:
+        """Steps whose hard state constraints had to be dropped to stay feasible."""
+        return self._relaxations
+
+    def _qp(self, np_: int, nc: int, n_hard: int) -> DenseQp:
+        """The cached OSQP problem of one shape (z = [du_0..du_{Nc-1}, eps, eps_h])."""
+        key = (np_, nc, n_hard)
+        qp = self._qps.get(key)
+        if qp is None:
+            nz = nc + 2
+            p_mask = np.zeros((nz, nz), dtype=bool)
+            p_mask[:nc, :nc] = True
+            p_mask[nc, nc] = p_mask[nc + 1, nc + 1] = True
+            base = 2 * nc + 2
+            a_mask = np.zeros((base + 2 * np_ + n_hard, nz), dtype=bool)
+            a_mask[:nc, :nc] = np.eye(nc, dtype=bool)
+            a_mask[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc), dtype=bool))
+            a_mask[2 * nc, nc] = a_mask[2 * nc + 1, nc + 1] = True
+            a_mask[base:, :nc] = True
+            a_mask[base : base + 2 * np_, nc] = True
+            a_mask[base + 2 * np_ :, nc + 1] = True
+            qp = DenseQp(p_mask, a_mask, self.cfg.osqp)
+            self._qps[key] = qp
+        return qp
+
+    # -- the step ----------------------------------------------------------------------------
+    def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput:
+        t0 = time.perf_counter()
+        est = self.estimator
+        est.update(feedback)
+        bound = est.bound_steps() if self.strategy.delay_model == "uncertain" else 0
+        tau_s = est.network_delay_bound_s()
+        if self.strategy.adaptive_horizon:
+            np_, nc = adaptive_horizon(
+                self.cfg.horizon,
+                vx=state.vx,
+                curvature=float(self.track.curvature(state.x)),
+                tau_s=tau_s,
+            )
+        else:
+            np_, nc = self.cfg.np, self.cfg.nc
+        x = np.array([state.vy, state.vx, state.psi, state.r, state.y, state.x])
+        last = float(self._past[0])
+        a, b, c = continuous_jacobian(self.params, x, last)
+        model = discretise(a, b, c, self.ts)
+        nominal, vertices = self._input_models(model, bound)
+        delta, status, failed = self._solve(model, nominal, vertices, x, np_, nc, state)
+        self._past = np.roll(self._past, 1)
+        self._past[0] = delta
+        return ControlOutput(
+            delta=delta,
+            solve_s=time.perf_counter() - t0,
+            status=status,
+            failed=failed,
+            np=np_,
+            nc=nc,
+            delay_bound_steps=nominal.depth,
+            delay_estimate_s=tau_s,
+        )
+
+    def _input_models(
+        self, model: DiscreteModel, bound: int
+    ) -> tuple[InputModel, list[InputModel]]:
+        kind = self.strategy.delay_model
+        if kind == "none":
+            return InputModel(model.bd[None, :], np.ones(1)), []
+        if kind == "fixed":
+            d = self.estimator.median_age()
+            return _one_hot(model, d), []
+        w = self.estimator.age_weights(bound)
+        nominal = self._uncertain(model, w)
+        if not self.strategy.hard_constraints or bound == 0:
+            return nominal, []
+        nz = np.flatnonzero(w > 0)
+        lo, hi = int(nz[0]), int(nz[-1])
+        verts = [_one_hot(model, lo, depth=bound)]
+        if hi != lo:
+            verts.append(_one_hot(model, hi, depth=bound))
+        return nominal, verts
+
+    def _uncertain(self, model: DiscreteModel, w: FloatArray) -> InputModel:
+        """Gamma_i for the age weights w (Eq. 13-14): older commands act first in the period."""
+        if np.max(w) > 1 - 1e-12:
+            return _one_hot(model, int(np.argmax(w)), depth=w.size - 1)
+        h = self.cfg.taylor_order
+        ts = self.ts
+        gam = np.zeros((w.size, NX))
+        start = 0.0
+        for i in range(w.size - 1, -1, -1):
+            theta = w[i] * ts
+            if theta > 0:
+                rest = ts - start - theta
+                gam[i] = _expm_taylor(model.a, rest, h + 1) @ input_gamma(
+                    model.a, model.b, theta, h
+                )
+            start += theta
+        return InputModel(gam, w)
+
+    def _solve(
+        self,
+        model: DiscreteModel,
+        nominal: InputModel,
+        vertices: list[InputModel],
+        x: FloatArray,
+        np_: int,
+        nc: int,
+        state: VehicleState,
+    ) -> tuple[float, str, bool]:
+        past = self._past
+        last = float(past[0])
+        preds = predict(model, [nominal, *vertices], x, past, np_, nc)
+        pred = preds[0]
+        vx = max(state.vx, 1.0)
+        # references at the predicted longitudinal positions (Eq. 10's Y_ref)
+        vg = state.vx * math.cos(state.psi) - state.vy * math.sin(state.psi)
+        xs = np.asarray(state.x + vg * self.ts * np.arange(1, np_ + 1), dtype=np.float64)
+        yref = np.column_stack([self.track.heading(xs), self.track.y(xs)])
+        out0 = pred.x0[1:, [IDX_PSI, IDX_Y]]  # (Np, 2)
+        theta = pred.xz[1:, [IDX_PSI, IDX_Y], :].reshape(2 * np_, nc)
+        qw = np.tile([self.cfg.q_yaw, self.cfg.q_y], np_)
+        err = (out0 - yref).reshape(-1)
+        qt = theta.T * qw
+        nz = nc + 2
+        p = np.zeros((nz, nz))
+        p[:nc, :nc] = 2 * (qt @ theta + self.cfg.r_du * np.eye(nc))
+        p[nc, nc] = 2 * self.cfg.rho
+        p[nc + 1, nc + 1] = 2 * self.cfg.rho * self.cfg.hard_penalty
+        q = np.zeros(nz)
+        q[:nc] = 2 * (qt @ err)
+        rows_a, lo, hi = self._constraints(preds, np_, nc, vx, last)
+        n_hard = rows_a.shape[0] - (2 * nc + 2 + 2 * np_)
+        # Jacobi scaling (unit Hessian diagonal) and unit-norm constraint rows: OSQP's ADMM
+        # needs far fewer iterations on this badly scaled problem (docs/modelling.md)
+        sc = 1.0 / np.sqrt(np.maximum(np.diag(p), 1e-12))
+        p = p * np.outer(sc, sc)
+        q = q * sc
+        rows_a = rows_a * sc
+        rown = 1.0 / np.maximum(np.max(np.abs(rows_a), axis=1), 1e-9)
+        rows_a *= rown[:, None]
+        res = self._qp(np_, nc, n_hard).solve(p, q, rows_a, lo * rown, hi * rown)
+        if res.ok and res.x is not None:
+            z = res.x * sc
+            self._plan = z[:nc].copy()
+            if n_hard and z[nc + 1] > 1e-6:
+                self._relaxations += 1  # the state limits could not all be met
+            return self._clip(last + float(z[0])), res.status, False
+        self._failures += 1
+        if self._plan is not None and self._plan.size > 1:
+            self._plan = np.append(self._plan[1:], 0.0)
+            delta = last + float(self._plan[0])
+        else:
+            self._plan = None
+            delta = last
+        return self._clip(delta if math.isfinite(delta) else 0.0), res.status, True
+
+    def _clip(self, delta: float) -> float:
+        return min(max(delta, -self.u_max), self.u_max)
+
+    def _constraints(
+        self, preds: list[Prediction], np_: int, nc: int, vx: float, last: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Rows of Eq. 18: input bounds, slack bounds, soft a_y, state limits per model."""
+        nz = nc + 2
+        pred = preds[0]
+        eye = np.zeros((nc, nz))
+        eye[:, :nc] = np.eye(nc)
+        tri = np.zeros((nc, nz))
+        tri[:, :nc] = np.tril(np.ones((nc, nc)))
+        slack = np.zeros((2, nz))
+        slack[0, nc] = slack[1, nc + 1] = 1.0
+        blocks = [eye, tri, slack]
+        los = [np.full(nc, -self.du_max), np.full(nc, -self.u_max - last), np.zeros(2)]
+        his = [
+            np.full(nc, self.du_max),
+            np.full(nc, self.u_max - last),
+            np.array([self.cfg.slack_max, np.inf]),
+        ]
+        # soft lateral acceleration a_y ~ vx r (steady-state kinematics), slack eps
+        _two_sided(
+            blocks,
+            los,
+            his,
+            pred.x0[1:, IDX_R] * vx,
+            pred.xz[1:, IDX_R, :] * vx,
+            self.ay_max,
+            nc,
+            nc,
+        )
+        if self.strategy.hard_constraints:
+            for pr in preds:
+                for c0, cz, bound in self._state_limits(pr, vx):
+                    _two_sided(blocks, los, his, c0, cz, bound, nc, nc + 1)
+        return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+
+    def _state_limits(
+        self, pr: Prediction, vx: float
+    ) -> list[tuple[FloatArray, FloatArray, float]]:
+        """(constant, gradient, bound) of beta, alpha_f and alpha_r at j = 1..Np."""
+        lf, lr = self.params.lf, self.params.lr
+        vy0, vyz = pr.x0[1:, IDX_VY], pr.xz[1:, IDX_VY, :]
+        r0, rz = pr.x0[1:, IDX_R], pr.xz[1:, IDX_R, :]
+        # the input acting after x(j) is the applied input of period j
+        ub0 = np.append(pr.u0[1:], pr.u0[-1])
+        ubz = np.vstack([pr.uz[1:], pr.uz[-1:]])
+        return [
+            (vy0 / vx, vyz / vx, self.beta_max),
+            (ub0 - (vy0 + lf * r0) / vx, ubz - (vyz + lf * rz) / vx, self.alpha_max),
+            ((lr * r0 - vy0) / vx, (lr * rz - vyz) / vx, self.alpha_max),
+        ]
+
+
+def _two_sided(
+    blocks: list[FloatArray],
+    los: list[FloatArray],
+    his: list[FloatArray],
+    c0: FloatArray,
+    cz: FloatArray,
+    bound: float,
+    nc: int,
+    slack: int,
+) -> None:
+    """|c0 + cz du| <= bound + eps_slack as two rows per point."""
+    n = c0.size
+    up = np.zeros((n, nc + 2))
+    up[:, :nc] = cz
+    up[:, slack] = -1.0
+    dn = up.copy()
+    dn[:, slack] = 1.0
+    blocks += [up, dn]
+    los += [np.full(n, -np.inf), -bound - c0]
+    his += [bound - c0, np.full(n, np.inf)]
+
+
+def _one_hot(model: DiscreteModel, age: int, depth: int | None = None) -> InputModel:
+    d = age if depth is None else depth
+    g = np.zeros((d + 1, NX))
+    g[age] = model.bd
+    w = np.zeros(d + 1)
+    w[age] = 1.0
+    return InputModel(g, w)
+
+
+def _expm_taylor(a: FloatArray, t: float, order: int) -> FloatArray:
+    """e^{A t} by its Taylor series (the same truncation family as Eq. 14)."""
+    out = np.eye(NX)
+    if t <= 0:
+        return out
+    term = np.eye(NX)
+    for n in range(1, order + 1):
+        term = term @ a * (t / n)
+        out = out + term
+    return out

@@ -1,0 +1,50 @@
+"""The exception tree of hilbench: one root, a few typed children.
+
+Library code raises these; only the CLI turns them into a message and an exit code.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BusError",
+    "ConfigError",
+    "HilbenchError",
+    "NodeError",
+    "ScenarioError",
+    "SolverError",
+]
+
+
+class HilbenchError(Exception):
+    """Root of every error hilbench raises on purpose."""
+
+
+class ConfigError(HilbenchError):
+    """A parameter or combination of parameters is invalid."""
+
+
+class ScenarioError(ConfigError):
+    """A scenario file is unreadable or invalid.
+
+    The message always names the file, the field path and what was expected, in one line:
+    ``scenarios/x.yaml: delay.peak_ts: expected a number > 0, got -1``.
+    """
+
+    def __init__(self, file: str, field: str, expected: str) -> None:
+        self.file = file
+        self.field = field
+        self.expected = expected
+        where = f"{file}: {field}" if field else file
+        super().__init__(f"{where}: {expected}")
+
+
+class SolverError(HilbenchError):
+    """A QP could not be set up (never raised for a failed solve: that falls back)."""
+
+
+class BusError(HilbenchError):
+    """A CAN bus could not be opened, or a frame could not be encoded or decoded."""
+
+
+class NodeError(HilbenchError):
+    """A bench node failed, did not come up, or died."""

@@ -1,0 +1,23 @@
+"""hilbench.metrics: streaming, memory-flat run metrics (docs/metrics.md)."""
+
+from hilbench.metrics.accumulator import MetricsAccumulator, SteadyStateModel
+from hilbench.metrics.output import (
+    SIGNIFICANT_DIGITS,
+    metrics_json,
+    round_floats,
+    write_metrics_json,
+)
+from hilbench.metrics.sketch import CompensatedSum, QuantileSketch
+from hilbench.metrics.stats import RunningStats
+
+__all__ = [
+    "SIGNIFICANT_DIGITS",
+    "CompensatedSum",
+    "MetricsAccumulator",
+    "QuantileSketch",
+    "RunningStats",
+    "SteadyStateModel",
+    "metrics_json",
+    "round_floats",
+    "write_metrics_json",
+]

@@ -1,0 +1,266 @@
+"""The scenario: a frozen, validated pydantic model.  Nothing else configures a run.
+
+Every field has a unit in its name or its description; ``hilbench schema`` prints the JSON
+schema generated from these classes.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = [
+    "BusConfig",
+    "ClockConfig",
+    "ConstraintConfig",
+    "ControllerConfig",
+    "DelayConfig",
+    "DelayEstimatorConfig",
+    "HorizonConfig",
+    "OsqpConfig",
+    "PlantConfig",
+    "SbwConfig",
+    "Scenario",
+    "TrackConfig",
+    "VehicleConfig",
+]
+
+Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class TrackConfig(_Frozen):
+    """Reference path.  ``iso3888-centreline`` is the paper's target (ISO 3888-2 DLC)."""
+
+    kind: Literal["iso3888-centreline", "iso3888-followable", "tanh"] = "iso3888-centreline"
+    lead_in_m: Annotated[float, Field(ge=100, le=10000)] = 100.0
+    run_out_m: Annotated[float, Field(ge=0, le=10000)] = 60.0
+    vehicle_width_m: Annotated[float, Field(gt=0.5, lt=3.0)] = 1.8
+
+
+class VehicleConfig(_Frozen):
+    """Overrides of the plant's vehicle parameters (REFERENCE.md defaults; see docs)."""
+
+    mass_kg: Annotated[float, Field(gt=100, lt=50000)] = 1416.0
+    iz_kgm2: Annotated[float, Field(gt=10, lt=1e6)] = 1523.0
+    lf_m: Annotated[float, Field(gt=0.1, lt=10)] = 1.016
+    lr_m: Annotated[float, Field(gt=0.1, lt=10)] = 1.562
+    cf_n_per_rad: Annotated[float, Field(gt=1000, lt=1e7)] = 96415.0
+    cr_n_per_rad: Annotated[float, Field(gt=1000, lt=1e7)] = 80417.0
+    mu: Annotated[float, Field(gt=0.05, le=1.5)] = 0.85
+    cg_height_m: Annotated[float, Field(ge=0, lt=3)] = 0.55
+    track_width_m: Annotated[float, Field(gt=0.5, lt=3)] = 1.55
+    steering_ratio: Annotated[float, Field(gt=1, lt=50)] = 18.0
+
+
+class PlantConfig(_Frozen):
+    """Plant integration."""
+
+    dt_s: Annotated[float, Field(gt=0, le=0.01)] = 0.001
+
+
+class HorizonConfig(_Frozen):
+    """Adaptive horizon of Eq. 8: Np = k1 Vx' + b1 + k2 C' + b2 + k3 tau' + b3 (Table 4).
+
+    The primes are the normalisations the paper leaves open (see docs/modelling.md):
+    Vx' = Vx / vx_ref_mps, C' = |curvature| / curvature_ref_per_m, tau' = tau / tau_ref_s.
+    """
+
+    k1: float = 5.32
+    b1: float = 8.21
+    k2: float = 0.05
+    b2: float = 0.45
+    k3: float = 0.23
+    b3: float = 1.12
+    vx_ref_mps: Pos = 120.0 / 3.6
+    curvature_ref_per_m: Pos = 1.0
+    tau_ref_s: Pos = 0.001
+    np_min: Annotated[int, Field(ge=2, le=200)] = 5
+    np_max: Annotated[int, Field(ge=2, le=200)] = 80
+    n: Annotated[int, Field(ge=1, le=50)] = 4
+
+    @model_validator(mode="after")
+    def _range(self) -> HorizonConfig:
+        if self.np_min > self.np_max:
+            raise ValueError("np_min must not exceed np_max")
+        return self
+
+
+class DelayEstimatorConfig(_Frozen):
+    """Online delay estimate from SBW status timestamps (sliding window)."""
+
+    window: Annotated[int, Field(ge=1, le=100000)] = 100
+    quantile: Annotated[float, Field(gt=0, le=1)] = 0.99
+    floor_steps: Annotated[int, Field(ge=0, le=100)] = 0
+    ceiling_steps: Annotated[int, Field(ge=0, le=100)] = 6
+
+    @model_validator(mode="after")
+    def _range(self) -> DelayEstimatorConfig:
+        if self.floor_steps > self.ceiling_steps:
+            raise ValueError("floor_steps must not exceed ceiling_steps")
+        return self
+
+
+class ConstraintConfig(_Frozen):
+    """State limits of Eq. 18 (all controllers; "hard": penalised 1e4x harder than a_y)."""
+
+    sideslip_max_deg: Pos = 12.0
+    tyre_slip_max_deg: Pos = 2.5
+    lateral_accel_soft_g: Pos = 0.9
+    enabled: bool = True
+
+
+class OsqpConfig(_Frozen):
+    """OSQP settings."""
+
+    max_iter: Annotated[int, Field(ge=1, le=1000000)] = 4000
+    eps_abs: Pos = 1e-4
+    eps_rel: Pos = 1e-4
+    polish: bool = False
+
+
+class ControllerConfig(_Frozen):
+    """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
+
+    kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
+    np: Annotated[int, Field(ge=1, le=200)] = 20
+    nc: Annotated[int, Field(ge=1, le=200)] = 5
+    q_yaw: NonNeg = 2000.0
+    q_y: NonNeg = 10000.0
+    r_du: Pos = 5e5
+    rho: Pos = 1e5
+    slack_max: NonNeg = 1.0
+    hard_penalty: Annotated[float, Field(ge=1, le=1e12)] = 1e4
+    u_max_deg: Annotated[float, Field(gt=0, le=45)] = 10.0
+    du_max_rad_per_s: Pos = 0.0148 / 0.05
+    taylor_order: Annotated[int, Field(ge=0, le=10)] = 2
+    horizon: HorizonConfig = HorizonConfig()
+    delay_estimator: DelayEstimatorConfig = DelayEstimatorConfig()
+    constraints: ConstraintConfig = ConstraintConfig()
+    osqp: OsqpConfig = OsqpConfig()
+
+    @model_validator(mode="after")
+    def _nc(self) -> ControllerConfig:
+        if self.nc > self.np:
+            raise ValueError("nc must not exceed np")
+        return self
+
+
+class DelayConfig(_Frozen):
+    """Gateway delay of the target-angle frames.
+
+    ``kind`` picks the distribution.  The peak (``peak_s`` or ``peak_ts``, multiples of Ts,
+    as the paper's "peak 1, 2, 3 Ts") clips the draws to [0, peak]: ``clip: truncate``
+    redraws (the distribution conditioned on [0, peak]), ``clip: saturate`` takes
+    min(draw, peak).  Parameters left out default from the peak: gaussian mean peak/2,
+    std peak/6; uniform [0, peak]; exponential scale peak/3; rayleigh scale peak/3.
+    ``trace`` reads one delay in seconds per line from ``trace_file`` (relative to the
+    scenario file) and repeats it.
+    """
+
+    kind: Literal["none", "constant", "gaussian", "uniform", "exponential", "rayleigh", "trace"] = (
+        "none"
+    )
+    peak_s: Pos | None = None
+    peak_ts: Pos | None = None
+    clip: Literal["truncate", "saturate"] = "truncate"
+    mean_s: NonNeg | None = None
+    std_s: Pos | None = None
+    low_s: NonNeg | None = None
+    high_s: NonNeg | None = None
+    scale_s: Pos | None = None
+    value_s: NonNeg | None = None
+    trace_file: str | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> DelayConfig:
+        if self.peak_s is not None and self.peak_ts is not None:
+            raise ValueError("give peak_s or peak_ts, not both")
+        if self.kind == "constant" and self.value_s is None:
+            raise ValueError("kind 'constant' needs value_s")
+        if self.kind == "trace" and not self.trace_file:
+            raise ValueError("kind 'trace' needs trace_file")
+        needs_peak = {
+            "gaussian": ("mean_s", "std_s"),
+            "uniform": ("high_s",),
+            "exponential": ("scale_s",),
+            "rayleigh": ("scale_s",),
+        }
+        fields = needs_peak.get(self.kind, ())
+        if (
+            self.peak_s is None
+            and self.peak_ts is None
+            and any(getattr(self, f) is None for f in fields)
+        ):
+            raise ValueError(f"kind '{self.kind}' needs peak_s or peak_ts, or {', '.join(fields)}")
+        if self.low_s is not None and self.high_s is not None and self.low_s >= self.high_s:
+            raise ValueError("low_s must be below high_s")
+        return self
+
+    def peak(self, ts: float) -> float | None:
+        """The clip value in seconds, or None."""
+        if self.peak_s is not None:
+            return self.peak_s
+        if self.peak_ts is not None:
+            return self.peak_ts * ts
+        return None
+
+
+class SbwConfig(_Frozen):
+    """Steer-by-wire node: mailbox sampled only at its cycle starts (phase + j cycle)."""
+
+    cycle_s: Pos | None = None  # None: equal to Ts
+    phase_s: NonNeg = 0.0
+    policy: Literal["newest-arrival", "newest-seq"] = "newest-arrival"
+
+
+class BusConfig(_Frozen):
+    """CAN bus for ``hilbench run`` (``auto``: socketcan on vcan0 if present, else virtual)."""
+
+    interface: Literal["auto", "virtual", "socketcan", "udp-netns"] = "auto"
+    channel: str = "vcan0"
+
+
+class ClockConfig(_Frozen):
+    """``lockstep``: virtual time, deterministic; ``realtime``: wall clock x dilation."""
+
+    mode: Literal["lockstep", "realtime"] = "lockstep"
+    dilation: Annotated[float, Field(ge=1, le=1000)] = 1.0
+
+
+class Scenario(_Frozen):
+    """One run of the bench."""
+
+    name: str = "scenario"
+    description: str = ""
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    speed_kmh: Annotated[float, Field(gt=0, le=300)] = 120.0
+    ts_s: Annotated[float, Field(ge=0.001, le=0.2)] = 0.02
+    duration_s: Annotated[float, Field(gt=0, le=3600)] | None = None
+    track: TrackConfig = TrackConfig()
+    vehicle: VehicleConfig = VehicleConfig()
+    plant: PlantConfig = PlantConfig()
+    controller: ControllerConfig = ControllerConfig()
+    delay: DelayConfig = DelayConfig()
+    sbw: SbwConfig = SbwConfig()
+    bus: BusConfig = BusConfig()
+    clock: ClockConfig = ClockConfig()
+
+    @model_validator(mode="after")
+    def _check(self) -> Scenario:
+        if self.plant.dt_s > self.ts_s:
+            raise ValueError("plant.dt_s must not exceed ts_s")
+        return self
+
+    @property
+    def vx_mps(self) -> float:
+        return self.speed_kmh / 3.6
+
+    @property
+    def sbw_cycle_s(self) -> float:
+        return self.sbw.cycle_s if self.sbw.cycle_s is not None else self.ts_s

@@ -1,0 +1,49 @@
+"""The track protocol: a reference path y_ref(x) with heading and curvature, and sections."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["FloatArray", "Section", "Track"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class Section:
+    """A stretch of the track used for per-section metrics: ``x0 <= x < x1`` (m)."""
+
+    name: str
+    x0: float
+    x1: float
+
+
+@runtime_checkable
+class Track(Protocol):
+    """A reference path given as a function of the ground-frame longitudinal position x (m).
+
+    All functions accept scalars or numpy arrays and return float64 arrays of the same shape.
+    The vehicle starts at ``x_start`` on the path heading along +x and the run ends when the
+    vehicle passes ``x_end``.
+    """
+
+    name: str
+    x_start: float
+    x_end: float
+    sections: tuple[Section, ...]
+
+    def y(self, x: FloatArray | float) -> FloatArray:
+        """Reference lateral position y_ref(x), m."""
+        ...
+
+    def heading(self, x: FloatArray | float) -> FloatArray:
+        """Reference heading atan(dy/dx), rad."""
+        ...
+
+    def curvature(self, x: FloatArray | float) -> FloatArray:
+        """Signed path curvature y'' / (1 + y'^2)^1.5, 1/m (positive turning left)."""
+        ...

@@ -1,0 +1,67 @@
+"""Tracks by name: ``make_track(cfg, speed_mps=..., mu=...)`` picks the factory of ``cfg.kind``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from hilbench.errors import ConfigError
+from hilbench.scenario.model import TrackConfig
+from hilbench.track.base import Track
+from hilbench.track.iso3888 import Iso3888Centreline, Iso3888Followable
+from hilbench.track.stretched import StretchedLaneChange
+from hilbench.track.tanh import TanhDoubleLaneChange
+
+__all__ = ["TrackFactory", "make_track", "register_track", "track_kinds"]
+
+TrackFactory = Callable[[TrackConfig, float, float], Track]
+"""(config, speed in m/s, road friction mu) -> track."""
+
+
+def _centreline(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
+    return Iso3888Centreline(cfg.vehicle_width_m, cfg.lead_in_m, cfg.run_out_m)
+
+
+def _followable(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
+    """Through the gates where that is followable, else the stretched lane change."""
+    gated = Iso3888Followable(
+        cfg.vehicle_width_m, cfg.lead_in_m, cfg.run_out_m, speed_mps=speed_mps, mu=mu
+    )
+    if gated.feasible:
+        return gated
+    return StretchedLaneChange(
+        cfg.vehicle_width_m, cfg.lead_in_m, cfg.run_out_m, speed_mps=speed_mps, mu=mu
+    )
+
+
+def _tanh(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
+    return TanhDoubleLaneChange(cfg.lead_in_m, cfg.run_out_m)
+
+
+_REGISTRY: dict[str, TrackFactory] = {
+    "iso3888-centreline": _centreline,
+    "iso3888-followable": _followable,
+    "tanh": _tanh,
+}
+
+
+def register_track(kind: str, factory: TrackFactory) -> None:
+    """Add (or replace) the factory for ``kind``."""
+    _REGISTRY[kind] = factory
+
+
+def track_kinds() -> tuple[str, ...]:
+    """The registered track kinds, sorted."""
+    return tuple(sorted(_REGISTRY))
+
+
+def make_track(cfg: TrackConfig, *, speed_mps: float, mu: float) -> Track:
+    """Build the track ``cfg.kind`` for a run at ``speed_mps`` (m/s) on a road of friction mu.
+
+    Only ``iso3888-followable`` uses the speed and mu (its lateral-acceleration limit).
+    """
+    factory = _REGISTRY.get(cfg.kind)
+    if factory is None:
+        raise ConfigError(
+            f"track.kind: expected one of {', '.join(track_kinds())}, got {cfg.kind!r}"
+        )
+    return factory(cfg, speed_mps, mu)

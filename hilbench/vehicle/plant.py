@@ -1,0 +1,275 @@
+"""Nonlinear single-track vehicle with load transfer, SBW actuator and speed loop (RK4).
+
+Ground frame x forward, y left, psi yaw (rad, 0 along +x); body velocities vx, vy at the CG
+(m/s), yaw rate r (rad/s); front-wheel angle delta (rad) from the SBW actuator.
+
+    alpha_f = delta - atan((vy + lf r) / vx),   alpha_r = -atan((vy - lr r) / vx)
+    m (vx' - vy r) = Fx - Fyf sin(delta)
+    m (vy' + vx r) = Fyf cos(delta) + Fyr
+    Iz r'          = lf Fyf cos(delta) - lr Fyr
+    x' = vx cos(psi) - vy sin(psi),   y' = vx sin(psi) + vy cos(psi),   psi' = r
+
+Fyf, Fyr are axle forces, each the sum of an inner and an outer tyre
+(:mod:`hilbench.vehicle.tyre`) with loads Fz0 -+ s_i dFz: the lateral load transfer
+dFz -> m ay h / w (ay = (Fyf cos(delta) + Fyr) / m) through a first-order roll lag, split by the
+front share s_f (rear 1 - s_f); an unloaded inner tyre stays at Fz = 0.  Fx is the rear drive
+force of a PI speed loop (critically damped at ``speed_wn``, clamped to +-mu Fz_rear, with
+anti-windup); combined slip and longitudinal load transfer are ignored.  vx in the slip angles
+is floored at ``v_slip_min``.  See docs/plant.md.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+from hilbench.errors import ConfigError
+from hilbench.vehicle.params import VehicleParams
+from hilbench.vehicle.state import VehicleState
+from hilbench.vehicle.steering import SteerByWire, ramp
+from hilbench.vehicle.tyre import StiffnessLaw
+
+__all__ = ["TyreModel", "VehiclePlant"]
+
+TyreModel = Literal["magic-formula", "linear"]
+
+_Forces = tuple[float, float, float, float]
+_ForceFn = Callable[[float, float, float, float, float], _Forces]
+
+
+def _make_forces(params: VehicleParams, tyre: TyreModel, load_transfer: bool) -> _ForceFn:
+    """Closure (vx, vy, r, delta, dfz) -> (alpha_f, alpha_r, Fyf, Fyr), axle forces in N."""
+    law = StiffnessLaw.fit(params)
+    pacejka = law.kind == "pacejka89"
+    c1, c2 = law.c1, law.c2
+    mu, cc, ee = params.mu, params.mf_c, params.mf_e
+    lf, lr, vmin = params.lf, params.lr, params.v_slip_min
+    fzf0, fzr0 = 0.5 * params.fz_front_axle, 0.5 * params.fz_rear_axle
+    share_f = params.front_load_transfer_share if load_transfer else 0.0
+    share_r = (1.0 - params.front_load_transfer_share) if load_transfer else 0.0
+    magic = tyre == "magic-formula"
+    atan, sin = math.atan, math.sin
+
+    def axle(alpha: float, fz0: float, dfz: float, k_lin: float) -> float:
+        if dfz > fz0:
+            dfz = fz0
+        elif dfz < -fz0:
+            dfz = -fz0
+        total = 0.0
+        for fz in (fz0 + dfz, fz0 - dfz):
+            if fz <= 0.0:
+                continue
+            if pacejka:
+                u = fz / c2
+                k = 2.0 * c1 * u / (1.0 + u * u)
+            else:
+                k = k_lin * fz
+            if magic:
+                x = k / (cc * mu * fz) * alpha
+                total += mu * fz * sin(cc * atan(x - ee * (x - atan(x))))
+            else:
+                total += k * alpha
+        return total
+
+    def forces(vx: float, vy: float, r: float, delta: float, dfz: float) -> _Forces:
+        v = vx if vx > vmin else vmin
+        alpha_f = delta - atan((vy + lf * r) / v)
+        alpha_r = -atan((vy - lr * r) / v)
+        fyf = axle(alpha_f, fzf0, share_f * dfz, c1)
+        fyr = axle(alpha_r, fzr0, share_r * dfz, c2)
+        return alpha_f, alpha_r, fyf, fyr
+
+    return forces
+
+
+class VehiclePlant:
+    """The vehicle plant: ``advance(target_delta, duration)`` holds the target, integrates RK4.
+
+    ``tyre`` ("magic-formula" default, or "linear": Fy = K(Fz) alpha per tyre) and
+    ``load_transfer`` select the tyre forces; ``ideal_steering=True`` bypasses the actuator
+    (delta = the clamped target, delta_rate 0) so the vehicle model can be checked alone.
+    Deterministic; time is t0 + (steps taken) * dt, no accumulated rounding.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        *,
+        dt: float = 1e-3,
+        vx_target: float,
+        tyre: TyreModel = "magic-formula",
+        load_transfer: bool = True,
+        ideal_steering: bool = False,
+    ) -> None:
+        if not (math.isfinite(dt) and 0.0 < dt <= 0.01):
+            raise ConfigError(f"VehiclePlant: dt must be in (0, 0.01] s, got {dt}")
+        if not (math.isfinite(vx_target) and vx_target > 0.0):
+            raise ConfigError(f"VehiclePlant: vx_target must be > 0 m/s, got {vx_target}")
+        if tyre not in ("magic-formula", "linear"):
+            raise ConfigError(f"VehiclePlant: tyre must be 'magic-formula' or 'linear', got {tyre}")
+        self.params = params
+        self.dt = dt
+        self.vx_target = vx_target
+        self.ideal_steering = ideal_steering
+        self.sbw = SteerByWire(params)
+        self._forces = _make_forces(params, tyre, load_transfer)
+        m = params.mass
+        self._kp_v = 2.0 * m * params.speed_wn
+        self._ki_v = m * params.speed_wn**2
+        self._fx_max = params.mu * params.fz_rear_axle
+        self._lt_gain = m * params.cg_height / params.track_width
+        self.reset(x=0.0)
+
+    def reset(self, *, x: float, y: float = 0.0, psi: float = 0.0, t: float = 0.0) -> None:
+        """Straight ahead at ``vx_target``, steering centred and at rest, at pose (x, y, psi)."""
+        for name, value in (("x", x), ("y", y), ("psi", psi), ("t", t)):
+            if not math.isfinite(value):
+                raise ConfigError(f"VehiclePlant.reset: {name} must be finite, got {value}")
+        self._t0 = t
+        self._steps = 0
+        self._x, self._y, self._psi = x, y, psi
+        self._vx, self._vy, self._r = self.vx_target, 0.0, 0.0
+        self._ei = 0.0
+        self._dfz = 0.0
+        self._delta_ideal = 0.0
+        self.sbw.reset(0.0)
+        self._state = self._make_state()
+
+    @property
+    def state(self) -> VehicleState:
+        """The state at the end of the last :meth:`advance` (or at reset)."""
+        return self._state
+
+    @property
+    def t(self) -> float:
+        """Plant time, s."""
+        return self._t0 + self._steps * self.dt
+
+    def advance(self, target_delta: float, duration: float) -> VehicleState:
+        """Integrate ``duration`` s (a multiple of dt within 1e-9) holding ``target_delta`` (rad).
+
+        Returns the state at the end.  ConfigError for a bad duration or a non-finite target.
+        """
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise ConfigError(f"VehiclePlant.advance: duration must be >= 0 s, got {duration}")
+        steps = round(duration / self.dt)
+        if abs(steps * self.dt - duration) > 1e-9:
+            raise ConfigError(
+                f"VehiclePlant.advance: duration {duration} s is not a multiple of dt {self.dt} s"
+            )
+        target = self.sbw.clamp_target(target_delta)
+        if self.ideal_steering:
+            self._delta_ideal = target
+        self._integrate(target * self.sbw.ratio, steps)
+        self._steps += steps
+        self._state = self._make_state()
+        return self._state
+
+    def _rhs(self, s: Sequence[float], ref: float) -> tuple[float, ...]:
+        """Derivatives of s = (x, y, psi, vx, vy, r, theta, omega, int_steer, int_speed, dFz).
+
+        ``ref`` is the pinion reference at the stage time, rad.
+        """
+        _, _, psi, vx, vy, r, th, om, iq, ei, dfz = s
+        sbw = self.sbw
+        delta = self._delta_ideal if self.ideal_steering else th / sbw.ratio
+        _, _, fyf, fyr = self._forces(vx, vy, r, delta, dfz)
+        m = self.params.mass
+        cd, sd = math.cos(delta), math.sin(delta)
+        err_v = self.vx_target - vx
+        fx = self._kp_v * err_v + self._ki_v * ei
+        d_ei = err_v
+        if fx > self._fx_max:
+            fx = self._fx_max
+            d_ei = 0.0 if err_v > 0.0 else err_v
+        elif fx < -self._fx_max:
+            fx = -self._fx_max
+            d_ei = 0.0 if err_v < 0.0 else err_v
+        fy_body = fyf * cd + fyr
+        d_vx = (fx - fyf * sd) / m + vy * r
+        d_vy = fy_body / m - vx * r
+        d_r = (self.params.lf * fyf * cd - self.params.lr * fyr) / self.params.iz
+        d_dfz = (self._lt_gain * fy_body / m - dfz) / self.params.roll_lag
+        if self.ideal_steering:
+            d_th = d_om = d_iq = 0.0
+        else:
+            d_th, d_om, d_iq, _ = sbw.derivatives(th, om, iq, ref, sbw.aligning_torque(fyf))
+        cp, sp = math.cos(psi), math.sin(psi)
+        return (
+            vx * cp - vy * sp,
+            vx * sp + vy * cp,
+            r,
+            d_vx,
+            d_vy,
+            d_r,
+            d_th,
+            d_om,
+            d_iq,
+            d_ei,
+            d_dfz,
+        )
+
+    def _integrate(self, target_pinion: float, steps: int) -> None:
+        sbw = self.sbw
+        s = [
+            self._x,
+            self._y,
+            self._psi,
+            self._vx,
+            self._vy,
+            self._r,
+            sbw.theta,
+            sbw.omega,
+            sbw.integral,
+            self._ei,
+            self._dfz,
+        ]
+        ref = sbw.ref
+        dt = self.dt
+        half = 0.5 * dt
+        sixth = dt / 6.0
+        rate_half, rate_full = sbw.rate_max * half, sbw.rate_max * dt
+        f = self._rhs
+        n = len(s)
+        for _ in range(steps):
+            ref_mid = ramp(ref, target_pinion, rate_half)
+            ref_end = ramp(ref, target_pinion, rate_full)
+            k1 = f(s, ref)
+            s2 = [s[i] + half * k1[i] for i in range(n)]
+            k2 = f(s2, ref_mid)
+            s3 = [s[i] + half * k2[i] for i in range(n)]
+            k3 = f(s3, ref_mid)
+            s4 = [s[i] + dt * k3[i] for i in range(n)]
+            k4 = f(s4, ref_end)
+            s = [s[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(n)]
+            ref = ref_end
+        self._x, self._y, self._psi, self._vx, self._vy, self._r = s[:6]
+        sbw.theta, sbw.omega, sbw.integral = s[6], s[7], s[8]
+        self._ei, self._dfz = s[9], s[10]
+        sbw.ref = ref
+
+    def _make_state(self) -> VehicleState:
+        sbw = self.sbw
+        if self.ideal_steering:
+            delta, delta_rate = self._delta_ideal, 0.0
+        else:
+            delta, delta_rate = sbw.delta, sbw.delta_rate
+        alpha_f, alpha_r, fyf, fyr = self._forces(self._vx, self._vy, self._r, delta, self._dfz)
+        ay = (fyf * math.cos(delta) + fyr) / self.params.mass
+        return VehicleState(
+            t=self.t,
+            x=self._x,
+            y=self._y,
+            psi=self._psi,
+            vx=self._vx,
+            vy=self._vy,
+            r=self._r,
+            delta=delta,
+            delta_rate=delta_rate,
+            ay=ay,
+            alpha_f=alpha_f,
+            alpha_r=alpha_r,
+            fyf=fyf,
+            fyr=fyr,
+        )

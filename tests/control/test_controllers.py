@@ -1,0 +1,129 @@
+"""Closed loop on the controller's own (linear-tyre) model, and the never-NaN fallback."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hilbench.control.model import ModelParams, continuous_jacobian
+from hilbench.control.registry import make_controller
+from hilbench.delay.types import ArrivalReport, DelayFeedback, LatchReport
+from hilbench.scenario.model import ControllerConfig, OsqpConfig
+from hilbench.vehicle.state import VehicleState
+
+from .conftest import SinePath
+
+TS = 0.02
+
+
+def _closed_loop(
+    kind: str,
+    path: SinePath,
+    params: ModelParams,
+    *,
+    delay: int = 0,
+    cfg: ControllerConfig | None = None,
+    periods: int = 250,
+) -> tuple[float, object]:
+    """Linear-tyre 3-DOF plant (the controller's own model, integrated by RK4) at 20 m/s."""
+    ctl = make_controller(
+        cfg or ControllerConfig.model_validate({"kind": kind}),
+        track=path,
+        params=params,
+        ts=TS,
+        mu=0.85,
+    )
+    x = np.array([0.0, 20.0, 0.0, 0.0, 0.0, path.x_start])
+    sent: list[float] = []
+    worst = 0.0
+
+    def f(xx: np.ndarray, u: float) -> np.ndarray:
+        a, b, c = continuous_jacobian(params, xx, u)
+        out: np.ndarray = a @ xx + b * u + c
+        return out
+
+    for k in range(periods):
+        st = VehicleState(t=k * TS, x=x[5], y=x[4], psi=x[2], vx=x[1], vy=x[0], r=x[3], delta=0.0)
+        fb = DelayFeedback()
+        if delay and k - 1 - delay >= 0:
+            j = k - 1 - delay
+            arrived = (k - 1) * TS - 0.001
+            fb = DelayFeedback(
+                arrivals=(ArrivalReport(j, j * TS, arrived),),
+                latches=(LatchReport((k - 1) * TS, j, j * TS, arrived),),
+            )
+        out = ctl.step(st, fb)
+        assert math.isfinite(out.delta)
+        sent.append(out.delta)
+        u = sent[k - delay] if k - delay >= 0 else 0.0
+        for _ in range(4):
+            h = TS / 4
+            k1 = f(x, u)
+            k2 = f(x + h / 2 * k1, u)
+            k3 = f(x + h / 2 * k2, u)
+            k4 = f(x + h * k3, u)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        worst = max(worst, abs(float(path.y(x[5])) - x[4]))
+    return worst, ctl
+
+
+@pytest.mark.parametrize("kind", ["mpc", "ampc", "um-ampc", "delay-predictor"])
+def test_every_controller_tracks_a_smooth_path(
+    kind: str, path: SinePath, params: ModelParams
+) -> None:
+    worst, ctl = _closed_loop(kind, path, params)
+    assert worst < 0.15
+    assert ctl.failures == 0  # type: ignore[attr-defined]
+
+
+def test_delay_aware_controllers_beat_mpc_under_constant_delay(
+    path: SinePath, params: ModelParams
+) -> None:
+    mpc, _ = _closed_loop("mpc", path, params, delay=4)
+    pred, _ = _closed_loop("delay-predictor", path, params, delay=4)
+    um, _ = _closed_loop("um-ampc", path, params, delay=4)
+    assert pred < mpc
+    assert um < mpc
+
+
+def test_iteration_limit_falls_back_to_the_shifted_plan(
+    path: SinePath, params: ModelParams
+) -> None:
+    good = ControllerConfig(kind="mpc")
+    ctl = make_controller(good, track=path, params=params, ts=TS, mu=0.85)
+    st = VehicleState(t=0.0, x=10.0, y=0.5, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0)
+    first = ctl.step(st, DelayFeedback())
+    assert not first.failed
+    plan = ctl._plan  # white-box check of the fallback source
+    assert plan is not None
+    # now starve the solver: one ADMM iteration can never meet the tolerances
+    ctl.cfg = good.model_copy(update={"osqp": OsqpConfig(max_iter=1)})
+    ctl._qps.clear()
+    out = ctl.step(st, DelayFeedback())
+    assert out.failed
+    assert "max" in out.status.lower()
+    assert ctl.failures == 1
+    assert out.delta == pytest.approx(first.delta + plan[1])
+    failed = 1
+    for _ in range(10):  # keeps falling back (or, once warm, may converge), never NaN
+        out = ctl.step(st, DelayFeedback())
+        failed += out.failed
+        assert math.isfinite(out.delta)
+        assert abs(out.delta) <= math.radians(10) + 1e-12
+    assert ctl.failures == failed
+    assert failed >= 5
+
+
+def test_infeasible_constraints_fall_back_and_count(path: SinePath, params: ModelParams) -> None:
+    # a slack bound of zero with a lateral-acceleration limit the current state already
+    # violates makes the soft constraint hard and the QP primal infeasible
+    cfg = ControllerConfig(kind="mpc", slack_max=0.0, constraints={"lateral_accel_soft_g": 0.01})  # type: ignore[arg-type]
+    ctl = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
+    st = VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.3, delta=0.0)
+    out = ctl.step(st, DelayFeedback())
+    assert out.failed
+    assert "infeasible" in out.status.lower()
+    assert out.delta == 0.0  # no plan yet: hold the last command
+    assert ctl.failures == 1
