@@ -13,8 +13,10 @@ Every bus is opened CAN FD capable, because the two target-angle frames are CAN 
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import ipaddress
+import socket
 import zlib
 from typing import Any, NamedTuple
 
@@ -109,11 +111,22 @@ def _open_udp_netns(channel: str, kwargs: dict[str, Any]) -> can.BusABC:
     kwargs.setdefault("fd", True)
     kwargs["hop_limit"] = 1
     try:
-        return can.Bus(interface="udp_multicast", channel=group, **kwargs)
+        bus = can.Bus(interface="udp_multicast", channel=group, **kwargs)
     except (OSError, can.CanError, RuntimeError) as exc:
         raise BusError(
             f"cannot open interface udp-netns, channel {channel} ({group}): {exc}"
         ) from exc
+    _grow_receive_buffer(bus)
+    return bus
+
+
+def _grow_receive_buffer(bus: can.BusABC, size: int = 4 << 20) -> None:
+    """A bigger socket receive buffer: a busy reader must not drop datagrams (a real CAN
+    controller queue does not drop either).  Capped by the kernel's net.core.rmem_max."""
+    sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
+    if isinstance(sock, socket.socket):
+        with contextlib.suppress(OSError):
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size)
 
 
 def open_bus(interface: str, channel: str, **kwargs: Any) -> can.BusABC:

@@ -7,6 +7,8 @@ from typing import Annotated
 import typer
 
 from hilbench import __version__
+from hilbench.cli.node import node
+from hilbench.cli.run import run
 from hilbench.cli.sim import sim
 
 __all__ = ["app", "main"]
@@ -37,6 +39,8 @@ def _root(
 
 
 app.command("sim")(sim)
+app.command("run")(run)
+app.command("node")(node)
 
 
 def main() -> None:

@@ -65,6 +65,11 @@ def sim(
         "--reproducible",
         help="Leave wall-clock solver times out of metrics.json (byte-identical reruns).",
     ),
+    bus_quantisation: bool = typer.Option(
+        False,
+        "--bus-quantisation",
+        help="Pass measurement and command through the DBC codec, as the bench does.",
+    ),
 ) -> None:
     """Run SCENARIO in one process (no bus) and write metrics.json, trace.csv, scenario.yaml."""
     overrides = {} if seed is None else {"seed": seed}
@@ -90,6 +95,7 @@ def sim(
             base_dir=scenario.parent,
             out_dir=out_dir,
             include_timing=not reproducible,
+            bus_quantisation=bus_quantisation,
             progress=tick,
         )
     if json_out:

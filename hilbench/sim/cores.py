@@ -13,7 +13,11 @@ import numpy as np
 
 from hilbench.control.base import ControlOutput
 from hilbench.control.predictive import PredictiveController
+from hilbench.delay.clock import SbwClock
+from hilbench.delay.distributions import DelaySampler
+from hilbench.delay.mailbox import SbwMailbox
 from hilbench.delay.types import ArrivalReport, Command, DelayFeedback, Latch, LatchReport
+from hilbench.vehicle.plant import VehiclePlant
 from hilbench.vehicle.state import VehicleState
 
 __all__ = ["GatewayCore", "LatchEvent", "SbwPlantCore", "VcuCore"]
@@ -36,13 +40,22 @@ class VcuCore:
         self._latches.append(report)
 
     def step(
-        self, state: VehicleState, *, now_s: float | None = None
+        self,
+        state: VehicleState,
+        feedback: DelayFeedback | None = None,
+        *,
+        now_s: float | None = None,
     ) -> tuple[Command, ControlOutput]:
-        """Compute and number the command to send at ``now_s`` (default: the state's stamp)."""
-        fb = DelayFeedback(arrivals=tuple(self._arrivals), latches=tuple(self._latches))
-        self._arrivals.clear()
-        self._latches.clear()
-        out = self.controller.step(state, fb)
+        """Compute and number the command to send at ``now_s`` (default: the state's stamp).
+
+        ``feedback`` is what the bus delivered since the previous step; without it, the
+        reports given to :meth:`on_arrival` / :meth:`on_latch` are used.
+        """
+        if feedback is None:
+            feedback = DelayFeedback(arrivals=tuple(self._arrivals), latches=tuple(self._latches))
+            self._arrivals.clear()
+            self._latches.clear()
+        out = self.controller.step(state, feedback)
         sent = state.t if now_s is None else now_s
         cmd = Command(seq=self.seq, value=out.delta, sent_s=sent)
         self.seq += 1
@@ -52,14 +65,15 @@ class VcuCore:
 class GatewayCore:
     """The gateway: draws one delay per command from the scenario's distribution."""
 
-    def __init__(self, sampler: object, rng: np.random.Generator) -> None:
+    def __init__(self, sampler: DelaySampler, rng: np.random.Generator) -> None:
         self._sampler = sampler
         self._rng = rng
         self.drawn: list[float] = []
 
     def on_command(self, cmd: Command) -> tuple[float, float]:
         """Return (release time, drawn delay) for ``cmd``."""
-        d = float(self._sampler.draw(self._rng))  # type: ignore[attr-defined]
+        # whole microseconds: the resolution of every stamp on the bus (GW_Diag carries it)
+        d = round(float(self._sampler.draw(self._rng)) * 1e6) * 1e-6
         return cmd.sent_s + d, d
 
 
@@ -78,7 +92,9 @@ class SbwPlantCore:
     Time advances in whole plant steps (``dt``); cycle starts come from the SBW clock.
     """
 
-    def __init__(self, plant: object, mailbox: object, clock: object, *, dt: float) -> None:
+    def __init__(
+        self, plant: VehiclePlant, mailbox: SbwMailbox, clock: SbwClock, *, dt: float
+    ) -> None:
         self.plant = plant
         self.mailbox = mailbox
         self.clock = clock
@@ -89,40 +105,46 @@ class SbwPlantCore:
 
     @property
     def state(self) -> VehicleState:
-        st: VehicleState = self.plant.state  # type: ignore[attr-defined]
-        return st
+        return self.plant.state
 
     def receive(self, cmd: Command, arrived_s: float) -> None:
         """A command frame reached the mailbox at ``arrived_s``."""
         self._arrived[cmd.seq] = arrived_s
-        self.mailbox.offer(cmd, arrived_s)  # type: ignore[attr-defined]
+        self.mailbox.offer(cmd, arrived_s)
 
-    def _integrate(self, until: float) -> None:
+    def integrate_to(self, until: float) -> None:
+        """Integrate the plant up to ``until`` holding the latched target (no latching)."""
         n = round((until - self.t) / self.dt)
         if n > 0:
-            self.plant.advance(self.target, n * self.dt)  # type: ignore[attr-defined]
+            self.plant.advance(self.target, n * self.dt)
         self.t = until
+
+    def latch_now(self) -> LatchEvent:
+        """Latch the mailbox at the current time (which must be an SBW cycle start)."""
+        s = self.t
+        latch: Latch = self.mailbox.latch(s)
+        cmd = latch.applied
+        if cmd is not None:
+            self.target = cmd.value
+        taken = ([cmd] if (cmd is not None and latch.fresh) else []) + list(latch.overwritten)
+        taken.sort(key=lambda c: self._arrived.get(c.seq, s))
+        arrivals = tuple(
+            ArrivalReport(seq=c.seq, sent_s=c.sent_s, arrived_s=self._arrived.pop(c.seq, s))
+            for c in taken
+        )
+        report = LatchReport(
+            latched_s=s,
+            seq=None if cmd is None else cmd.seq,
+            sent_s=None if cmd is None else cmd.sent_s,
+            arrived_s=latch.arrived_s,
+        )
+        return LatchEvent(latch=latch, report=report, arrivals=arrivals)
 
     def advance(self, t_next: float) -> list[LatchEvent]:
         """Run every SBW cycle start in [t, t_next) and integrate the plant up to ``t_next``."""
         events: list[LatchEvent] = []
-        for s in self.clock.starts_in(self.t, t_next):  # type: ignore[attr-defined]
-            self._integrate(s)
-            latch: Latch = self.mailbox.latch(s)  # type: ignore[attr-defined]
-            cmd = latch.applied
-            if cmd is not None:
-                self.target = cmd.value
-            taken = ([cmd] if (cmd is not None and latch.fresh) else []) + list(latch.overwritten)
-            arrivals = tuple(
-                ArrivalReport(seq=c.seq, sent_s=c.sent_s, arrived_s=self._arrived.pop(c.seq))
-                for c in sorted(taken, key=lambda c: self._arrived[c.seq])
-            )
-            report = LatchReport(
-                latched_s=s,
-                seq=None if cmd is None else cmd.seq,
-                sent_s=None if cmd is None else cmd.sent_s,
-                arrived_s=latch.arrived_s,
-            )
-            events.append(LatchEvent(latch=latch, report=report, arrivals=arrivals))
-        self._integrate(t_next)
+        for s in self.clock.starts_in(self.t, t_next):
+            self.integrate_to(s)
+            events.append(self.latch_now())
+        self.integrate_to(t_next)
         return events

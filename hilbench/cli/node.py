@@ -1,0 +1,111 @@
+"""``hilbench node ROLE SCENARIO``: run one bench node as its own process."""
+
+from __future__ import annotations
+
+import json
+import sys
+import threading
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from hilbench.bus.factory import open_bus
+from hilbench.cli.common import ScenarioArg, err_console, guarded
+from hilbench.errors import HilbenchError
+from hilbench.nodes.launcher import ROLES, make_node, node_stats, resolve_interface
+from hilbench.scenario import load_scenario
+
+__all__ = ["ChannelOpt", "InterfaceOpt", "node"]
+
+InterfaceOpt = Annotated[
+    str,
+    typer.Option(
+        "--interface", "-i", help="python-can interface: auto, virtual, socketcan or udp-netns."
+    ),
+]
+ChannelOpt = Annotated[str, typer.Option("--channel", "-c", help="CAN channel (vcan0).")]
+
+
+@guarded
+def node(
+    role: Annotated[str, typer.Argument(help=f"One of: {', '.join(ROLES)}.")],
+    scenario: ScenarioArg,
+    *,
+    interface: InterfaceOpt = "auto",
+    channel: ChannelOpt = "vcan0",
+    out: Annotated[Path, typer.Option("--out", "-o", help="Run directory.")] = Path("."),
+    base_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--base-dir", help="Directory that relative scenario file references start from."
+        ),
+    ] = None,
+    launched: Annotated[
+        bool,
+        typer.Option(
+            "--launched", hidden=True, help="Started by hilbench run: wait for GO on stdin."
+        ),
+    ] = False,
+) -> None:
+    """Run one node (vcu, gateway, plant or recorder) on a CAN bus until the plant's STOP.
+
+    Start the vcu, gateway and recorder first; the plant starts the run. Prints READY when its
+    bus is open.
+    """
+    if role not in ROLES:
+        raise typer.BadParameter(f"expected one of {', '.join(ROLES)}, got {role!r}")
+    scn = load_scenario(scenario)
+    iface = resolve_interface(interface, channel, err_console.print)
+    if iface == "virtual":
+        raise typer.BadParameter("the virtual bus is in-process: use `hilbench run` for it")
+    out.mkdir(parents=True, exist_ok=True)
+    bus = open_bus(iface, channel)
+    go = threading.Event()
+    extra: dict[str, Any] = {}
+    if role == "plant":
+        extra["go"] = go
+        extra["progress"] = _progress
+    n = make_node(
+        role,
+        scn,
+        bus,
+        out_dir=out,
+        base_dir=base_dir or scenario.parent,
+        channel_name=channel,
+        on_ready=lambda: _say("READY", role),
+        **extra,
+    )
+    if role == "plant":
+        if launched:
+            threading.Thread(target=_wait_go, args=(go,), daemon=True).start()
+        else:
+            go.set()
+    try:
+        n.run()
+    except HilbenchError as exc:
+        err_console.print(f"[bold red]{role}:[/] {exc}", highlight=False)
+        raise typer.Exit(1) from None
+    finally:
+        (out / f"node-{role}.json").write_text(
+            json.dumps(node_stats(n), sort_keys=True), encoding="utf-8"
+        )
+        n.close()
+
+
+def _wait_go(go: threading.Event) -> None:
+    for line in sys.stdin:
+        if line.strip() == "GO":
+            go.set()
+            return
+
+
+def _progress(k: int, n: int, _state: object) -> None:
+    if k % 10 == 0 or k == n:
+        _say("PROGRESS", str(k), str(n))
+
+
+def _say(*words: str) -> None:
+    """One line of the launcher protocol on stdout (READY, PROGRESS)."""
+    sys.stdout.write(" ".join(words) + "\n")
+    sys.stdout.flush()

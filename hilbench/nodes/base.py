@@ -1,0 +1,175 @@
+"""The node base: owns the bus, the codec, the clock protocol's waiting, heartbeats, shutdown.
+
+Each bench node (VCU, gateway, SBW + plant) is a thin wrapper of its pure core
+(``hilbench.sim.cores``); it only turns frames into core inputs and core outputs into frames.
+
+Lockstep (virtual time) protocol, one period k (DESIGN.md "Two clocks, one protocol"):
+
+1. plant: five VEH_* frames for t_k, then CLK_Tick(k, SAMPLE);
+2. VCU: computes, sends VCU_TargetAngle, then CLK_Ack_VCU(k);
+3. gateway: on each VCU_TargetAngle draws the delay and sends GW_Diag; on CLK_Ack_VCU(k)
+   forwards (as SBW_TargetAngle) every frame whose release time is before t_k+1, in release
+   order, then CLK_Ack_GW(k);
+4. plant: on CLK_Ack_GW(k) latches at every SBW cycle start in [t_k, t_k+1), sends the status
+   frames of each latch, integrates to t_k+1.
+
+Each node acts only on the frame that hands it the turn, so a bus that delivers frames in one
+total order makes the log deterministic.  Heartbeats go out inside the node's own turn (every
+``HEARTBEAT_EVERY`` periods), never on a wall-clock timer, for the same reason.  Start-up is out
+of band (a node reports ``ready`` to its launcher after its bus is open; the plant starts the
+run when told), so nothing nondeterministic reaches the bus.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import can
+
+from hilbench.bus.codec import Codec
+from hilbench.bus.messages import BusMessage, Heartbeat, NodeId, NodeState
+from hilbench.errors import NodeError
+from hilbench.scenario.model import Scenario
+
+__all__ = ["HEARTBEAT_EVERY", "Node", "NodeStats", "Received"]
+
+HEARTBEAT_EVERY = 25  # periods between heartbeats (0.5 s at Ts = 20 ms)
+
+
+@dataclass(slots=True)
+class NodeStats:
+    """What a node counts about itself (reported at shutdown, checked against bus.log)."""
+
+    sent: int = 0
+    received: int = 0
+    foreign: int = 0
+    crc_errors: int = 0
+    deadline_misses: int = 0
+    by_name: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class Received:
+    frame: can.Message
+    msg: BusMessage | None
+
+
+class Node:
+    """A bench node on one bus.  Subclasses implement :meth:`run_lockstep` and
+    :meth:`run_realtime`; everything else is here."""
+
+    node_id: NodeId = NodeId.VCU
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        bus: can.BusABC,
+        *,
+        codec: Codec | None = None,
+        timeout_s: float = 20.0,
+        stop: threading.Event | None = None,
+        on_ready: Callable[[], None] | None = None,
+    ) -> None:
+        self.scn = scenario
+        self.bus = bus
+        self.codec = codec if codec is not None else Codec()
+        self.timeout_s = timeout_s
+        self.stop_event = stop if stop is not None else threading.Event()
+        self.on_ready = on_ready
+        self.stats = NodeStats()
+        self._hb_alive = 0
+        self.state = NodeState.INIT
+
+    # -- sending and receiving ---------------------------------------------------------------
+    def send(self, msg: BusMessage, *, timestamp: float = 0.0) -> can.Message:
+        frame = self.codec.encode(msg, timestamp=timestamp)
+        self.send_frame(frame, name=msg.frame_name())
+        return frame
+
+    def send_frame(self, frame: can.Message, *, name: str) -> None:
+        try:
+            self.bus.send(frame)
+        except can.CanError as exc:
+            raise NodeError(f"{self.node_id.name}: cannot send {name}: {exc}") from exc
+        self.stats.sent += 1
+        self.stats.by_name[name] = self.stats.by_name.get(name, 0) + 1
+
+    def recv(self, timeout: float) -> Received | None:
+        """One frame (decoded if ours), or None after ``timeout`` s."""
+        frame = self.bus.recv(timeout)
+        if frame is None:
+            return None
+        self.stats.received += 1
+        try:
+            msg = self.codec.decode(frame)
+        except Exception:
+            msg = None
+        if msg is None:
+            self.stats.foreign += 1
+        return Received(frame, msg)
+
+    def wait_for(
+        self, accept: Callable[[BusMessage], bool], handle: Callable[[Received], None], what: str
+    ) -> BusMessage:
+        """Process frames with ``handle`` until one satisfies ``accept``; return it.
+
+        Raises NodeError naming ``what`` after ``timeout_s`` without progress, or when the run
+        is stopped.
+        """
+        deadline = time.monotonic() + self.timeout_s
+        while True:
+            if self.stop_event.is_set():
+                raise NodeError(f"{self.node_id.name}: stopped while waiting for {what}")
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise NodeError(f"{self.node_id.name}: no {what} within {self.timeout_s:g} s")
+            rx = self.recv(min(left, 0.2))
+            if rx is None or rx.msg is None:
+                continue
+            if accept(rx.msg):
+                return rx.msg
+            handle(rx)
+
+    def heartbeat(self, state: NodeState | None = None) -> None:
+        if state is not None:
+            self.state = state
+        self.send(
+            Heartbeat(
+                node=self.node_id,
+                state=self.state,
+                deadline_misses=min(self.stats.deadline_misses, 65535),
+            )
+        )
+
+    def ready(self) -> None:
+        self.state = NodeState.READY
+        if self.on_ready is not None:
+            self.on_ready()
+
+    # -- the run ---------------------------------------------------------------------------
+    def run(self) -> None:
+        """Run the scenario's clock mode until the plant's STOP (or an error)."""
+        try:
+            if self.scn.clock.mode == "lockstep":
+                self.run_lockstep()
+            else:
+                self.run_realtime()
+        finally:
+            self.finish()
+
+    def run_lockstep(self) -> None:
+        raise NotImplementedError
+
+    def run_realtime(self) -> None:
+        raise NotImplementedError
+
+    def finish(self) -> None:
+        """Write what the node keeps beside the log (subclasses); called once at the end."""
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.bus.shutdown()

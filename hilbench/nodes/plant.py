@@ -1,0 +1,162 @@
+"""The SBW + plant node: the vehicle, the SBW mailbox, and (in lockstep) the clock master."""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import can
+
+from hilbench.bus.convert import (
+    arrival_to_message,
+    latch_to_messages,
+    message_to_command,
+    state_to_messages,
+)
+from hilbench.bus.messages import (
+    ClockAck,
+    ClockTick,
+    GwDiag,
+    NodeId,
+    NodeState,
+    SbwTargetAngle,
+    TickPhase,
+)
+from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received
+from hilbench.scenario.model import Scenario
+from hilbench.sim.cores import LatchEvent
+from hilbench.sim.runner import build_sbw, max_steps
+
+__all__ = ["PlantNode"]
+
+
+class PlantNode(Node):
+    """In lockstep the plant is the clock master: it starts when ``go`` is set."""
+
+    node_id = NodeId.SBW
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        bus: can.BusABC,
+        *,
+        go: threading.Event | None = None,
+        progress: Any = None,
+        **kw: Any,
+    ) -> None:
+        super().__init__(scenario, bus, **kw)
+        self.core, self.track, self.params = build_sbw(scenario)
+        self.n_max = max_steps(scenario, self.track)
+        self.go = go if go is not None else threading.Event()
+        self.progress = progress
+        self._diag: dict[int, float] = {}
+        self._seq_ref = 0
+        self._t_ref = 0.0
+        self._realtime_now: Any = None
+        self.periods = 0
+
+    def handle(self, rx: Received) -> None:
+        msg = rx.msg
+        if isinstance(msg, GwDiag):
+            self._diag[msg.seq] = msg.delay_s
+        elif isinstance(msg, SbwTargetAngle):
+            cmd = message_to_command(msg, seq_reference=self._seq_ref, time_reference_s=self._t_ref)
+            self._seq_ref, self._t_ref = cmd.seq, cmd.sent_s
+            if self._realtime_now is not None:
+                arrival = self._realtime_now()
+            else:
+                # virtual time: the frame arrives at its release time, sent + drawn delay
+                arrival = cmd.sent_s + self._diag.pop(msg.seq, 0.0)
+            self.core.receive(cmd, arrival)
+
+    def _report(self, events: list[LatchEvent]) -> None:
+        for ev in events:
+            for a in ev.arrivals:
+                self.send(arrival_to_message(a))
+            for m in latch_to_messages(ev.latch):
+                self.send(m)
+
+    def _publish_state(self, k: int) -> None:
+        for m in state_to_messages(self.core.state, k % 256):
+            self.send(m)
+
+    def _done(self, k: int) -> bool:
+        return k >= self.n_max or self.core.state.x >= self.track.x_end
+
+    def run_lockstep(self) -> None:
+        ts = self.scn.ts_s
+        self.ready()
+        if not self.go.wait(self.timeout_s):
+            raise RuntimeError("plant: not started")
+        self.send(ClockTick(tick=0, phase=TickPhase.START))
+
+        def gw_ack(phase: TickPhase | None) -> Any:
+            def accept(m: object) -> bool:
+                return (
+                    isinstance(m, ClockAck)
+                    and m.node == NodeId.GW
+                    and (phase is None or m.phase == phase)
+                )
+
+            return accept
+
+        self.wait_for(gw_ack(TickPhase.START), self.handle, "the gateway's START acknowledgement")
+        self.state = NodeState.RUNNING
+        k = 0
+        try:
+            while not self._done(k):
+                if k % HEARTBEAT_EVERY == 0:
+                    self.heartbeat()
+                self._publish_state(k)
+                self.send(ClockTick(tick=k, phase=TickPhase.SAMPLE))
+                self.wait_for(gw_ack(TickPhase.SAMPLE), self.handle, "CLK_Ack from the gateway")
+                self._report(self.core.advance((k + 1) * ts))
+                k += 1
+                self.periods = k
+                if self.progress is not None:
+                    self.progress(k, self.n_max, self.core.state)
+        finally:
+            self.send(ClockTick(tick=k, phase=TickPhase.STOP))
+
+    def run_realtime(self) -> None:
+        ts = self.scn.ts_s
+        dil = self.scn.clock.dilation
+        clock = self.core.clock
+        self.ready()
+        if not self.go.wait(self.timeout_s):
+            raise RuntimeError("plant: not started")
+        t0 = time.time()
+        self._realtime_now = lambda: (time.time() - t0) / dil
+        self.send(ClockTick(tick=0, phase=TickPhase.START))
+        self.state = NodeState.RUNNING
+        k = 0
+        j = clock.index_at_or_after(0.0)
+        tol = 0.1 * min(ts, self.scn.sbw_cycle_s) * dil  # a deadline is missed 10 % late
+        last_hb = t0
+        try:
+            while not self._done(k) and not self.stop_event.is_set():
+                t_sample, t_cycle = k * ts, clock.start(j)
+                event = min(t_sample, t_cycle)
+                wall = t0 + event * dil
+                while (left := wall - time.time()) > 0:
+                    rx = self.recv(min(left, 0.005))
+                    if rx is not None:
+                        self.handle(rx)
+                if time.time() - wall > tol:
+                    self.stats.deadline_misses += 1
+                self.core.integrate_to(event)
+                if event == t_sample:
+                    self._publish_state(k)
+                    k += 1
+                    self.periods = k
+                    if self.progress is not None:
+                        self.progress(k, self.n_max, self.core.state)
+                if event == t_cycle:
+                    self._report([self.core.latch_now()])
+                    j += 1
+                if time.time() - last_hb > 0.5:
+                    last_hb = time.time()
+                    self.heartbeat()
+        finally:
+            self.send(ClockTick(tick=k, phase=TickPhase.STOP))

@@ -1,0 +1,61 @@
+"""bus.log is readable by others, and the latch rule can be counted from it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import cantools
+
+from hilbench.bus.codec import DEFAULT_DBC
+
+from .conftest import bench_run, sim_run
+
+
+def test_latch_rule_is_visible_in_the_log(bench_dir: Path) -> None:
+    """Count commands overwritten before any SBW cycle start from the raw log, independently
+    of hilbench's decoder: every SBW_Arrival is a command that reached the mailbox; every
+    SBW_Status with Fresh=1 is one that was applied.  The rest were overwritten."""
+    b = bench_run(bench_dir, "virtual", 1)
+    db = cantools.database.load_file(str(DEFAULT_DBC))
+    arrivals = fresh = overwritten_field = 0
+    for msg in can.CanutilsLogReader(str(b.out_dir / "bus.log")):
+        name = db.get_message_by_frame_id(msg.arbitration_id).name
+        if name == "SBW_Arrival":
+            arrivals += 1
+        elif name == "SBW_Status":
+            fresh += int(
+                db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)["Fresh"]
+            )
+        elif name == "SBW_StatusMailbox":
+            overwritten_field += int(
+                db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)["Overwritten"]
+            )
+    model = sim_run(bench_dir, 1, quantised=False).metrics["overwritten_commands"]
+    assert arrivals - fresh == model
+    assert overwritten_field == model
+    assert model > 0  # peak 3 Ts: the mailbox does overwrite (Fig. 2)
+
+
+def test_python_can_reads_every_line(bench_dir: Path) -> None:
+    b = bench_run(bench_dir, "virtual", 1)
+    lines = (b.out_dir / "bus.log").read_text().splitlines()
+    frames = list(can.CanutilsLogReader(str(b.out_dir / "bus.log")))
+    assert len(frames) == len(lines) == b.metrics["bus"]["frames"]  # type: ignore[index]
+
+
+def test_cantools_decode_decodes_every_frame(bench_dir: Path) -> None:
+    b = bench_run(bench_dir, "virtual", 1)
+    log = (b.out_dir / "bus.log").read_text()
+    out = subprocess.run(
+        [sys.executable, "-m", "cantools", "decode", str(DEFAULT_DBC)],
+        input=log,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    n = len(log.splitlines())
+    assert out.count("::") == n  # one decoded message per line
+    assert "Unknown frame id" not in out
