@@ -7,9 +7,12 @@ from typing import Annotated
 import typer
 
 from hilbench import __version__
+from hilbench.cli.export import export
 from hilbench.cli.node import node
 from hilbench.cli.run import run
+from hilbench.cli.schema import schema
 from hilbench.cli.sim import sim
+from hilbench.cli.vcan import vcan_app
 
 __all__ = ["app", "main"]
 
@@ -41,7 +44,10 @@ def _root(
 app.command("sim")(sim)
 app.command("run")(run)
 app.command("node")(node)
+app.add_typer(vcan_app, name="vcan")
+app.command("export")(export)
+app.command("schema")(schema)
 
 
 def main() -> None:
-    app()
+    app(prog_name="hilbench")

@@ -109,9 +109,22 @@ class PredictiveController:
         """Steps whose hard state constraints had to be dropped to stay feasible."""
         return self._relaxations
 
-    def _qp(self, np_: int, nc: int, n_hard: int) -> DenseQp:
+    def _points(self, np_: int) -> npt.NDArray[np.intp]:
+        """Prediction steps (0-based into j = 1..Np) where a_y and state limits are imposed.
+
+        ``constraint_points`` of them: the first four steps, then evenly spread to Np (a
+        limit between two points is not enforced; the linear model's states vary smoothly).
+        """
+        n = self.cfg.constraint_points
+        if n <= 0 or n >= np_:
+            return np.arange(np_)
+        head = min(4, n)
+        tail = np.round(np.linspace(head, np_ - 1, n - head)).astype(np.intp)
+        return np.unique(np.concatenate([np.arange(head), tail]))
+
+    def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> DenseQp:
         """The cached OSQP problem of one shape (z = [du_0..du_{Nc-1}, eps, eps_h])."""
-        key = (np_, nc, n_hard)
+        key = (np_, nc, n_soft, n_hard)
         qp = self._qps.get(key)
         if qp is None:
             nz = nc + 2
@@ -119,13 +132,13 @@ class PredictiveController:
             p_mask[:nc, :nc] = True
             p_mask[nc, nc] = p_mask[nc + 1, nc + 1] = True
             base = 2 * nc + 2
-            a_mask = np.zeros((base + 2 * np_ + n_hard, nz), dtype=bool)
+            a_mask = np.zeros((base + n_soft + n_hard, nz), dtype=bool)
             a_mask[:nc, :nc] = np.eye(nc, dtype=bool)
             a_mask[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc), dtype=bool))
             a_mask[2 * nc, nc] = a_mask[2 * nc + 1, nc + 1] = True
             a_mask[base:, :nc] = True
-            a_mask[base : base + 2 * np_, nc] = True
-            a_mask[base + 2 * np_ :, nc + 1] = True
+            a_mask[base : base + n_soft, nc] = True
+            a_mask[base + n_soft :, nc + 1] = True
             qp = DenseQp(p_mask, a_mask, self.cfg.osqp)
             self._qps[key] = qp
         return qp
@@ -235,7 +248,8 @@ class PredictiveController:
         q = np.zeros(nz)
         q[:nc] = 2 * (qt @ err)
         rows_a, lo, hi = self._constraints(preds, np_, nc, vx, last)
-        n_hard = rows_a.shape[0] - (2 * nc + 2 + 2 * np_)
+        n_soft = 2 * self._points(np_).size
+        n_hard = rows_a.shape[0] - (2 * nc + 2 + n_soft)
         # Jacobi scaling (unit Hessian diagonal) and unit-norm constraint rows: OSQP's ADMM
         # needs far fewer iterations on this badly scaled problem (docs/modelling.md)
         sc = 1.0 / np.sqrt(np.maximum(np.diag(p), 1e-12))
@@ -244,7 +258,7 @@ class PredictiveController:
         rows_a = rows_a * sc
         rown = 1.0 / np.maximum(np.max(np.abs(rows_a), axis=1), 1e-9)
         rows_a *= rown[:, None]
-        res = self._qp(np_, nc, n_hard).solve(p, q, rows_a, lo * rown, hi * rown)
+        res = self._qp(np_, nc, n_soft, n_hard).solve(p, q, rows_a, lo * rown, hi * rown)
         if res.ok and res.x is not None:
             z = res.x * sc
             self._plan = z[:nc].copy()
@@ -282,33 +296,34 @@ class PredictiveController:
             np.full(nc, self.u_max - last),
             np.array([self.cfg.slack_max, np.inf]),
         ]
+        pts = self._points(np_)
         # soft lateral acceleration a_y ~ vx r (steady-state kinematics), slack eps
         _two_sided(
             blocks,
             los,
             his,
-            pred.x0[1:, IDX_R] * vx,
-            pred.xz[1:, IDX_R, :] * vx,
+            pred.x0[1:, IDX_R][pts] * vx,
+            pred.xz[1:, IDX_R, :][pts] * vx,
             self.ay_max,
             nc,
             nc,
         )
         if self.strategy.hard_constraints:
             for pr in preds:
-                for c0, cz, bound in self._state_limits(pr, vx):
+                for c0, cz, bound in self._state_limits(pr, vx, pts):
                     _two_sided(blocks, los, his, c0, cz, bound, nc, nc + 1)
         return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
 
     def _state_limits(
-        self, pr: Prediction, vx: float
+        self, pr: Prediction, vx: float, pts: npt.NDArray[np.intp]
     ) -> list[tuple[FloatArray, FloatArray, float]]:
         """(constant, gradient, bound) of beta, alpha_f and alpha_r at j = 1..Np."""
         lf, lr = self.params.lf, self.params.lr
-        vy0, vyz = pr.x0[1:, IDX_VY], pr.xz[1:, IDX_VY, :]
-        r0, rz = pr.x0[1:, IDX_R], pr.xz[1:, IDX_R, :]
+        vy0, vyz = pr.x0[1:, IDX_VY][pts], pr.xz[1:, IDX_VY, :][pts]
+        r0, rz = pr.x0[1:, IDX_R][pts], pr.xz[1:, IDX_R, :][pts]
         # the input acting after x(j) is the applied input of period j
-        ub0 = np.append(pr.u0[1:], pr.u0[-1])
-        ubz = np.vstack([pr.uz[1:], pr.uz[-1:]])
+        ub0 = np.append(pr.u0[1:], pr.u0[-1])[pts]
+        ubz = np.vstack([pr.uz[1:], pr.uz[-1:]])[pts]
         return [
             (vy0 / vx, vyz / vx, self.beta_max),
             (ub0 - (vy0 + lf * r0) / vx, ubz - (vyz + lf * rz) / vx, self.alpha_max),

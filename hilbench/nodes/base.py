@@ -63,6 +63,9 @@ class Node:
     :meth:`run_realtime`; everything else is here."""
 
     node_id: NodeId = NodeId.VCU
+    #: DBC message names this node reads (None: every frame).  The bus filters the rest (in
+    #: the kernel on socketcan), so a node never decodes frames it does not need.
+    interest: tuple[str, ...] | None = None
 
     def __init__(
         self,
@@ -83,6 +86,9 @@ class Node:
         self.stats = NodeStats()
         self._hb_alive = 0
         self.state = NodeState.INIT
+        if self.interest is not None:
+            ids = sorted({self.codec.frame_id(n) for n in self.interest})
+            bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
 
     # -- sending and receiving ---------------------------------------------------------------
     def send(self, msg: BusMessage, *, timestamp: float = 0.0) -> can.Message:

@@ -91,6 +91,7 @@ def finalize_run(
         keep = dict(s)
         if not include_timing:
             keep.pop("release_error_ms", None)
+            keep.pop("run_wall_s", None)
         nodes[role] = keep
     bus["nodes"] = nodes
     result["deadline_misses"] = sum(int(s.get("deadline_misses", 0)) for s in nodes.values())

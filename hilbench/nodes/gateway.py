@@ -31,6 +31,7 @@ __all__ = ["GatewayNode"]
 
 class GatewayNode(Node):
     node_id = NodeId.GW
+    interest = ("CLK_Tick", "CLK_Ack_VCU", "VCU_TargetAngle")
 
     def __init__(
         self, scenario: Scenario, bus: can.BusABC, *, base_dir: Path | None = None, **kw: Any

@@ -47,6 +47,8 @@ class BenchResult:
     interface: str
     channel: str
     node_stats: dict[str, dict[str, Any]] = field(default_factory=dict)
+    wall_s: float = 0.0
+    """Wall time of the whole run (start-up, run, decoding the log), s."""
 
 
 def resolve_interface(
@@ -100,6 +102,7 @@ def node_stats(node: Node) -> dict[str, Any]:
         }
     if isinstance(node, PlantNode):
         out["periods"] = node.periods
+        out["run_wall_s"] = node.run_wall_s
     return out
 
 
@@ -116,6 +119,7 @@ def run_bench(
     include_timing: bool = True,
 ) -> BenchResult:
     """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...)."""
+    t_start = time.monotonic()
     iface = resolve_interface(interface, channel, announce)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
@@ -133,7 +137,12 @@ def run_bench(
         out_dir, scn, node_stats=stats, interface=iface, include_timing=include_timing
     )
     return BenchResult(
-        metrics=metrics, out_dir=out_dir, interface=iface, channel=chan, node_stats=stats
+        metrics=metrics,
+        out_dir=out_dir,
+        interface=iface,
+        channel=chan,
+        node_stats=stats,
+        wall_s=time.monotonic() - t_start,
     )
 
 

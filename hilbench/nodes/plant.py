@@ -23,6 +23,7 @@ from hilbench.bus.messages import (
     SbwTargetAngle,
     TickPhase,
 )
+from hilbench.errors import NodeError
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received
 from hilbench.scenario.model import Scenario
 from hilbench.sim.cores import LatchEvent
@@ -35,6 +36,7 @@ class PlantNode(Node):
     """In lockstep the plant is the clock master: it starts when ``go`` is set."""
 
     node_id = NodeId.SBW
+    interest = ("CLK_Ack_GW", "GW_Diag", "SBW_TargetAngle")
 
     def __init__(
         self,
@@ -55,6 +57,8 @@ class PlantNode(Node):
         self._t_ref = 0.0
         self._realtime_now: Any = None
         self.periods = 0
+        self.run_wall_s = 0.0
+        """Wall time from the start of the run to STOP, s."""
 
     def handle(self, rx: Received) -> None:
         msg = rx.msg
@@ -88,7 +92,8 @@ class PlantNode(Node):
         ts = self.scn.ts_s
         self.ready()
         if not self.go.wait(self.timeout_s):
-            raise RuntimeError("plant: not started")
+            raise NodeError("plant: not started (no GO)")
+        t_run = time.monotonic()
         self.send(ClockTick(tick=0, phase=TickPhase.START))
 
         def gw_ack(phase: TickPhase | None) -> Any:
@@ -118,6 +123,7 @@ class PlantNode(Node):
                     self.progress(k, self.n_max, self.core.state)
         finally:
             self.send(ClockTick(tick=k, phase=TickPhase.STOP))
+            self.run_wall_s = time.monotonic() - t_run
 
     def run_realtime(self) -> None:
         ts = self.scn.ts_s
@@ -125,7 +131,7 @@ class PlantNode(Node):
         clock = self.core.clock
         self.ready()
         if not self.go.wait(self.timeout_s):
-            raise RuntimeError("plant: not started")
+            raise NodeError("plant: not started (no GO)")
         t0 = time.time()
         self._realtime_now = lambda: (time.time() - t0) / dil
         self.send(ClockTick(tick=0, phase=TickPhase.START))
@@ -160,3 +166,4 @@ class PlantNode(Node):
                     self.heartbeat()
         finally:
             self.send(ClockTick(tick=k, phase=TickPhase.STOP))
+            self.run_wall_s = time.time() - t0

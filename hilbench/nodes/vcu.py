@@ -37,6 +37,18 @@ VCU_COLUMNS = (
 
 class VcuNode(Node):
     node_id = NodeId.VCU
+    interest = (
+        "CLK_Tick",
+        "VEH_Stamp",
+        "VEH_Position",
+        "VEH_Heading",
+        "VEH_Velocity",
+        "VEH_Steering",
+        "SBW_Status",
+        "SBW_StatusEcho",
+        "SBW_StatusMailbox",
+        "SBW_Arrival",
+    )
 
     def __init__(
         self, scenario: Scenario, bus: can.BusABC, *, out_dir: Path | None = None, **kw: Any

@@ -136,6 +136,7 @@ class ControllerConfig(_Frozen):
     rho: Pos = 1e5
     slack_max: NonNeg = 1.0
     hard_penalty: Annotated[float, Field(ge=1, le=1e12)] = 1e4
+    constraint_points: Annotated[int, Field(ge=0, le=500)] = 8  # 0: every prediction step
     u_max_deg: Annotated[float, Field(gt=0, le=45)] = 10.0
     du_max_rad_per_s: Pos = 0.0148 / 0.05
     taylor_order: Annotated[int, Field(ge=0, le=10)] = 2

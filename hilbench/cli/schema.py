@@ -1,0 +1,31 @@
+"""``hilbench schema``: the JSON schema of a scenario file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hilbench.cli.common import guarded
+from hilbench.errors import ConfigError
+from hilbench.tools.schema import scenario_schema_text
+
+__all__ = ["schema"]
+
+SchemaOutOpt = Annotated[
+    Path | None, typer.Option("--out", "-o", help="Write to this file instead of stdout.")
+]
+
+
+@guarded
+def schema(*, out: SchemaOutOpt = None) -> None:
+    """Print the JSON schema of the scenario model (sorted keys; for editors and CI checks)."""
+    text = scenario_schema_text()
+    if out is None or str(out) == "-":
+        typer.echo(text, nl=False)
+        return
+    try:
+        out.write_text(text, encoding="utf-8", newline="\n")
+    except OSError as exc:
+        raise ConfigError(f"{out}: cannot write: {exc}") from exc
