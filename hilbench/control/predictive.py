@@ -86,7 +86,7 @@ class PredictiveController:
         self.beta_max = math.radians(cfg.constraints.sideslip_max_deg)
         self.alpha_max = math.radians(cfg.constraints.tyre_slip_max_deg)
         self.estimator = DelayEstimator(ts, cfg.delay_estimator)
-        self._qps: dict[tuple[int, int, int], DenseQp] = {}
+        self._qps: dict[tuple[int, int, int, int], DenseQp] = {}
         self._failures = 0
         self._relaxations = 0
         self.reset()
