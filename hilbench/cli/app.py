@@ -7,11 +7,15 @@ from typing import Annotated
 import typer
 
 from hilbench import __version__
+from hilbench.cli.compare import compare
 from hilbench.cli.export import export
 from hilbench.cli.node import node
+from hilbench.cli.report import report
 from hilbench.cli.run import run
 from hilbench.cli.schema import schema
 from hilbench.cli.sim import sim
+from hilbench.cli.sweep import sweep
+from hilbench.cli.tune import tune
 from hilbench.cli.vcan import vcan_app
 
 __all__ = ["app", "main"]
@@ -42,6 +46,10 @@ def _root(
 
 
 app.command("sim")(sim)
+app.command("compare")(compare)
+app.command("sweep")(sweep)
+app.command("tune")(tune)
+app.command("report")(report)
 app.command("run")(run)
 app.command("node")(node)
 app.add_typer(vcan_app, name="vcan")

@@ -53,8 +53,16 @@ def run(
             bar.update(task, completed=done, total=total)
 
         def announce(why: str) -> None:
-            if not json_out:
-                console.print(f"[yellow]bus:[/] {why}", highlight=False)
+            if json_out:
+                return
+            if why.startswith("socketcan unavailable"):
+                console.print(
+                    f"[yellow]bus:[/] no usable {channel} here, so the bench runs on "
+                    f"python-can's in-process virtual bus ({why})",
+                    highlight=False,
+                )
+            else:
+                console.print(f"[green]bus:[/] {why}", highlight=False)
 
         res = run_bench(
             scn,
