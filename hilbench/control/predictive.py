@@ -137,7 +137,7 @@ class PredictiveController:
             a_mask[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc), dtype=bool))
             a_mask[2 * nc, nc] = a_mask[2 * nc + 1, nc + 1] = True
             a_mask[base:, :nc] = True
-            a_mask[base : base + n_soft, nc] = True
+            a_mask[base : base + n_soft, nc : nc + 2] = True
             a_mask[base + n_soft :, nc + 1] = True
             qp = DenseQp(p_mask, a_mask, self.cfg.osqp)
             self._qps[key] = qp
@@ -244,6 +244,7 @@ class PredictiveController:
         p = np.zeros((nz, nz))
         p[:nc, :nc] = 2 * (qt @ theta + self.cfg.r_du * np.eye(nc))
         p[nc, nc] = 2 * self.cfg.rho
+        # eps_h: the state limits' slack, penalised hard_penalty times harder than eps
         p[nc + 1, nc + 1] = 2 * self.cfg.rho * self.cfg.hard_penalty
         q = np.zeros(nz)
         q[:nc] = 2 * (qt @ err)
@@ -297,7 +298,8 @@ class PredictiveController:
             np.array([self.cfg.slack_max, np.inf]),
         ]
         pts = self._points(np_)
-        # soft lateral acceleration a_y ~ vx r (steady-state kinematics), slack eps
+        # soft lateral acceleration a_y ~ vx r (steady-state kinematics): slack eps up to
+        # slack_max, beyond that eps_h at the hard penalty, so the QP is always feasible
         _two_sided(
             blocks,
             los,
@@ -306,12 +308,12 @@ class PredictiveController:
             pred.xz[1:, IDX_R, :][pts] * vx,
             self.ay_max,
             nc,
-            nc,
+            (nc, nc + 1),
         )
         if self.strategy.hard_constraints:
             for pr in preds:
                 for c0, cz, bound in self._state_limits(pr, vx, pts):
-                    _two_sided(blocks, los, his, c0, cz, bound, nc, nc + 1)
+                    _two_sided(blocks, los, his, c0, cz, bound, nc, (nc + 1,))
         return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
 
     def _state_limits(
@@ -339,15 +341,15 @@ def _two_sided(
     cz: FloatArray,
     bound: float,
     nc: int,
-    slack: int,
+    slacks: tuple[int, ...],
 ) -> None:
-    """|c0 + cz du| <= bound + eps_slack as two rows per point."""
+    """|c0 + cz du| <= bound + sum of the ``slacks`` columns, as two rows per point."""
     n = c0.size
     up = np.zeros((n, nc + 2))
     up[:, :nc] = cz
-    up[:, slack] = -1.0
+    up[:, list(slacks)] = -1.0
     dn = up.copy()
-    dn[:, slack] = 1.0
+    dn[:, list(slacks)] = 1.0
     blocks += [up, dn]
     los += [np.full(n, -np.inf), -bound - c0]
     his += [bound - c0, np.full(n, np.inf)]

@@ -117,13 +117,14 @@ def test_iteration_limit_falls_back_to_the_shifted_plan(
 
 
 def test_infeasible_constraints_fall_back_and_count(path: SinePath, params: ModelParams) -> None:
-    # a slack bound of zero with a lateral-acceleration limit the current state already
-    # violates makes the soft constraint hard and the QP primal infeasible
-    cfg = ControllerConfig(kind="mpc", slack_max=0.0, constraints={"lateral_accel_soft_g": 0.01})  # type: ignore[arg-type]
-    ctl = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
-    st = VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.3, delta=0.0)
+    # the last command sent lies far outside the angle limit and the increments are bounded:
+    # no increment sequence can bring it back inside within Nc steps, so the QP is primal
+    # infeasible (the state limits and a_y are soft and cannot cause this)
+    ctl = make_controller(ControllerConfig(kind="mpc"), track=path, params=params, ts=TS, mu=0.85)
+    ctl._past[0] = 0.5  # white-box: 0.5 rad sent before, limit 0.1745 rad
+    st = VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0)
     out = ctl.step(st, DelayFeedback())
     assert out.failed
     assert "infeasible" in out.status.lower()
-    assert out.delta == 0.0  # no plan yet: hold the last command
+    assert out.delta == pytest.approx(math.radians(10))  # held, then clipped to the limit
     assert ctl.failures == 1
