@@ -53,7 +53,7 @@ def run(
             bar.update(task, completed=done, total=total)
 
         def announce(why: str) -> None:
-            if json_out:
+            if json_out or quiet:
                 return
             if why.startswith("socketcan unavailable"):
                 console.print(

@@ -1,0 +1,62 @@
+"""``hilbench replay LOG``: decode any candump log of our DBC into trace.csv and metrics.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hilbench.cli.common import JsonOpt, QuietOpt, console, guarded
+from hilbench.cli.sim import metrics_table
+from hilbench.errors import ScenarioError
+from hilbench.metrics import write_metrics_json
+from hilbench.nodes.finalize import decode_run
+from hilbench.scenario import load_scenario
+
+__all__ = ["replay"]
+
+
+@guarded
+def replay(
+    log: Annotated[Path, typer.Argument(help="candump -L log (bus.log, or candump's own).")],
+    *,
+    scenario: Annotated[
+        Path | None,
+        typer.Option(
+            "--scenario", "-s", help="The run's scenario (default: scenario.yaml beside the log)."
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Where to write trace.csv and metrics.json (default: beside the log, in replay/).",
+        ),
+    ] = None,
+    json_out: JsonOpt = False,
+    quiet: QuietOpt = False,
+) -> None:
+    """Decode LOG into trace.csv and metrics.json, with no simulation re-run.
+
+    The track and vehicle for the metrics come from the scenario; the VCU's own account
+    (vcu.csv beside the log, if present) adds the horizon and solver times.
+    """
+    scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"
+    if not scn_path.exists():
+        raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")
+    if not log.is_file():
+        raise ScenarioError(str(log), "", "expected a candump -L log file")
+    scn = load_scenario(scn_path)
+    out_dir = out if out is not None else log.parent / "replay"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    vcu = log.parent / "vcu.csv"
+    result, _ = decode_run(log, scn, out_dir=out_dir, vcu_csv=vcu if vcu.exists() else None)
+    write_metrics_json(out_dir / "metrics.json", result)
+    if json_out:
+        typer.echo(json.dumps(result, sort_keys=True, indent=2))
+    elif not quiet:
+        console.print(metrics_table(result, f"{scn.name} (replayed from {log.name})"))
+        console.print(f"written: [bold]{out_dir}[/] (trace.csv, metrics.json)")
