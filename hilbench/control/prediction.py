@@ -19,6 +19,7 @@ x(j) = x0[j] + xz[j] @ z[:Nc] for j = 0..Np, and the applied input u_bar(j) like
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,9 +56,16 @@ def _cumulative(rows: FloatArray, np_: int, nc: int) -> FloatArray:
     """out[j, l] = sum_{i=0}^{j-l} rows[i] for 0 <= j-l, else 0; shape (Np, Nc, *rows.shape[1:])."""
     cum = np.cumsum(rows, axis=0)
     ext = np.concatenate([np.zeros((1, *rows.shape[1:])), cum], axis=0)
+    return np.asarray(ext[_cumulative_index(np_, nc, rows.shape[0])], dtype=np.float64)
+
+
+@functools.lru_cache(maxsize=256)
+def _cumulative_index(np_: int, nc: int, n_rows: int) -> npt.NDArray[np.intp]:
+    """Row of ``ext`` (cumulative sums with a leading zero row) for each (j, l)."""
     jl = np.arange(np_)[:, None] - np.arange(nc)[None, :]
-    idx = np.clip(jl, -1, rows.shape[0] - 1) + 1
-    return np.asarray(ext[idx], dtype=np.float64)
+    idx = np.asarray(np.clip(jl, -1, n_rows - 1) + 1, dtype=np.intp)
+    idx.setflags(write=False)
+    return idx
 
 
 def _known_input(inp: InputModel, past: FloatArray, np_: int) -> tuple[FloatArray, FloatArray]:
@@ -68,12 +76,13 @@ def _known_input(inp: InputModel, past: FloatArray, np_: int) -> tuple[FloatArra
     known_g = np.empty((np_, NX))
     known_u = np.empty(np_)
     last = past[0]
+    cg, cw = np.cumsum(g, axis=0), np.cumsum(w)  # cg[j] = sum of g[:j+1] (same order)
     for j in range(k):
         # ages i <= j are future commands (constant part u(-1)); ages i > j are past[i-j-1]
-        known_g[j] = g[: j + 1].sum(axis=0) * last + past[: d - j] @ g[j + 1 :]
-        known_u[j] = w[: j + 1].sum() * last + past[: d - j] @ w[j + 1 :]
-    known_g[k:] = g.sum(axis=0) * last
-    known_u[k:] = w.sum() * last
+        known_g[j] = cg[j] * last + past[: d - j] @ g[j + 1 :]
+        known_u[j] = cw[j] * last + past[: d - j] @ w[j + 1 :]
+    known_g[k:] = cg[-1] * last
+    known_u[k:] = cw[-1] * last
     return known_g, known_u
 
 

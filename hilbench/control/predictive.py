@@ -38,7 +38,7 @@ from hilbench.control.model import (
     input_gamma,
 )
 from hilbench.control.prediction import InputModel, Prediction, predict
-from hilbench.control.qp import DenseQp
+from hilbench.control.qp import DaqpQp, DenseQp, QpSolver
 from hilbench.delay.types import DelayFeedback
 from hilbench.scenario.model import ControllerConfig
 from hilbench.track.base import Track
@@ -49,6 +49,7 @@ __all__ = ["DelayModel", "PredictiveController", "Strategy"]
 FloatArray = npt.NDArray[np.float64]
 DelayModel = Literal["none", "fixed", "uncertain"]
 G = 9.81
+_SOLVERS: dict[str, type[DenseQp] | type[DaqpQp]] = {"osqp": DenseQp, "daqp": DaqpQp}
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,7 +87,9 @@ class PredictiveController:
         self.beta_max = math.radians(cfg.constraints.sideslip_max_deg)
         self.alpha_max = math.radians(cfg.constraints.tyre_slip_max_deg)
         self.estimator = DelayEstimator(ts, cfg.delay_estimator)
-        self._qps: dict[tuple[int, int, int, int], DenseQp] = {}
+        self._qps: dict[tuple[int, int, int, int], QpSolver] = {}
+        self._pts: dict[int, npt.NDArray[np.intp]] = {}
+        self._static: dict[tuple[int, int, int], FloatArray] = {}
         self._failures = 0
         self._relaxations = 0
         self.reset()
@@ -115,14 +118,20 @@ class PredictiveController:
         ``constraint_points`` of them: the first four steps, then evenly spread to Np (a
         limit between two points is not enforced; the linear model's states vary smoothly).
         """
-        n = self.cfg.constraint_points
-        if n <= 0 or n >= np_:
-            return np.arange(np_)
-        head = min(4, n)
-        tail = np.round(np.linspace(head, np_ - 1, n - head)).astype(np.intp)
-        return np.unique(np.concatenate([np.arange(head), tail]))
+        pts = self._pts.get(np_)
+        if pts is None:
+            n = self.cfg.constraint_points
+            if n <= 0 or n >= np_:
+                pts = np.arange(np_)
+            else:
+                head = min(4, n)
+                tail = np.round(np.linspace(head, np_ - 1, n - head)).astype(np.intp)
+                pts = np.unique(np.concatenate([np.arange(head), tail]))
+            pts.setflags(write=False)
+            self._pts[np_] = pts
+        return pts
 
-    def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> DenseQp:
+    def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> QpSolver:
         """The cached OSQP problem of one shape (z = [du_0..du_{Nc-1}, eps, eps_h])."""
         key = (np_, nc, n_soft, n_hard)
         qp = self._qps.get(key)
@@ -139,7 +148,7 @@ class PredictiveController:
             a_mask[base:, :nc] = True
             a_mask[base : base + n_soft, nc : nc + 2] = True
             a_mask[base + n_soft :, nc + 1] = True
-            qp = DenseQp(p_mask, a_mask, self.cfg.osqp)
+            qp = _SOLVERS[self.cfg.solver](p_mask, a_mask, self.cfg.osqp)
             self._qps[key] = qp
         return qp
 
@@ -165,7 +174,7 @@ class PredictiveController:
         model = discretise(a, b, c, self.ts)
         nominal, vertices = self._input_models(model, bound)
         delta, status, failed = self._solve(model, nominal, vertices, x, np_, nc, state)
-        self._past = np.roll(self._past, 1)
+        self._past[1:] = self._past[:-1].copy()
         self._past[0] = delta
         return ControlOutput(
             delta=delta,
@@ -256,7 +265,7 @@ class PredictiveController:
         sc = 1.0 / np.sqrt(np.maximum(np.diag(p), 1e-12))
         p = p * np.outer(sc, sc)
         q = q * sc
-        rows_a = rows_a * sc
+        rows_a *= sc  # this step's own copy (_constraints)
         rown = 1.0 / np.maximum(np.max(np.abs(rows_a), axis=1), 1e-9)
         rows_a *= rown[:, None]
         res = self._qp(np_, nc, n_soft, n_hard).solve(p, q, rows_a, lo * rown, hi * rown)
@@ -281,40 +290,63 @@ class PredictiveController:
     def _constraints(
         self, preds: list[Prediction], np_: int, nc: int, vx: float, last: float
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Rows of Eq. 18: input bounds, slack bounds, soft a_y, state limits per model."""
-        nz = nc + 2
-        pred = preds[0]
-        eye = np.zeros((nc, nz))
-        eye[:, :nc] = np.eye(nc)
-        tri = np.zeros((nc, nz))
-        tri[:, :nc] = np.tril(np.ones((nc, nc)))
-        slack = np.zeros((2, nz))
-        slack[0, nc] = slack[1, nc + 1] = 1.0
-        blocks = [eye, tri, slack]
-        los = [np.full(nc, -self.du_max), np.full(nc, -self.u_max - last), np.zeros(2)]
-        his = [
-            np.full(nc, self.du_max),
-            np.full(nc, self.u_max - last),
-            np.array([self.cfg.slack_max, np.inf]),
-        ]
+        """Rows of Eq. 18: input bounds, slack bounds, soft a_y, state limits per model.
+
+        Row order: du bounds (Nc), u bounds (Nc), slack bounds (2); then, for the soft a_y
+        limit and for each state limit of each prediction, K rows ``cz du - slack <= bound -
+        c0`` followed by K rows ``cz du + slack >= -bound - c0`` at the K constraint points.
+        The constant entries come from a per-shape template; a step writes the rest.
+        """
         pts = self._points(np_)
+        k = pts.size
+        n_lim = 3 * len(preds) if self.strategy.hard_constraints else 0
+        base = 2 * nc + 2
+        rows = base + 2 * k * (1 + n_lim)
+        a = self._static_rows(nc, k, rows).copy()
+        lo = np.empty(rows)
+        hi = np.empty(rows)
+        lo[:nc] = -self.du_max
+        hi[:nc] = self.du_max
+        lo[nc : 2 * nc] = -self.u_max - last
+        hi[nc : 2 * nc] = self.u_max - last
+        lo[2 * nc : base] = 0.0
+        hi[2 * nc] = self.cfg.slack_max
+        hi[2 * nc + 1] = np.inf
+        pred = preds[0]
         # soft lateral acceleration a_y ~ vx r (steady-state kinematics): slack eps up to
         # slack_max, beyond that eps_h at the hard penalty, so the QP is always feasible
-        _two_sided(
-            blocks,
-            los,
-            his,
-            pred.x0[1:, IDX_R][pts] * vx,
-            pred.xz[1:, IDX_R, :][pts] * vx,
-            self.ay_max,
-            nc,
-            (nc, nc + 1),
-        )
-        if self.strategy.hard_constraints:
+        limits = [(pred.x0[1:, IDX_R][pts] * vx, pred.xz[1:, IDX_R, :][pts] * vx, self.ay_max)]
+        if n_lim:
             for pr in preds:
-                for c0, cz, bound in self._state_limits(pr, vx, pts):
-                    _two_sided(blocks, los, his, c0, cz, bound, nc, (nc + 1,))
-        return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+                limits += self._state_limits(pr, vx, pts)
+        r = base
+        for c0, cz, bound in limits:
+            a[r : r + k, :nc] = cz
+            a[r + k : r + 2 * k, :nc] = cz
+            lo[r : r + k] = -np.inf
+            hi[r : r + k] = bound - c0
+            lo[r + k : r + 2 * k] = -bound - c0
+            hi[r + k : r + 2 * k] = np.inf
+            r += 2 * k
+        return a, lo, hi
+
+    def _static_rows(self, nc: int, k: int, rows: int) -> FloatArray:
+        """The constant entries of the constraint rows of one shape (cached, read-only)."""
+        key = (nc, k, rows)
+        a = self._static.get(key)
+        if a is None:
+            base = 2 * nc + 2
+            a = np.zeros((rows, nc + 2))
+            a[:nc, :nc] = np.eye(nc)
+            a[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc)))
+            a[2 * nc, nc] = a[2 * nc + 1, nc + 1] = 1.0
+            for r in range(base, rows, 2 * k):
+                cols = slice(nc, nc + 2) if r == base else slice(nc + 1, nc + 2)
+                a[r : r + k, cols] = -1.0  # a_y: eps and eps_h; state limits: eps_h
+                a[r + k : r + 2 * k, cols] = 1.0
+            a.setflags(write=False)
+            self._static[key] = a
+        return a
 
     def _state_limits(
         self, pr: Prediction, vx: float, pts: npt.NDArray[np.intp]
@@ -331,28 +363,6 @@ class PredictiveController:
             (ub0 - (vy0 + lf * r0) / vx, ubz - (vyz + lf * rz) / vx, self.alpha_max),
             ((lr * r0 - vy0) / vx, (lr * rz - vyz) / vx, self.alpha_max),
         ]
-
-
-def _two_sided(
-    blocks: list[FloatArray],
-    los: list[FloatArray],
-    his: list[FloatArray],
-    c0: FloatArray,
-    cz: FloatArray,
-    bound: float,
-    nc: int,
-    slacks: tuple[int, ...],
-) -> None:
-    """|c0 + cz du| <= bound + sum of the ``slacks`` columns, as two rows per point."""
-    n = c0.size
-    up = np.zeros((n, nc + 2))
-    up[:, :nc] = cz
-    up[:, list(slacks)] = -1.0
-    dn = up.copy()
-    dn[:, list(slacks)] = 1.0
-    blocks += [up, dn]
-    los += [np.full(n, -np.inf), -bound - c0]
-    his += [bound - c0, np.full(n, np.inf)]
 
 
 def _one_hot(model: DiscreteModel, age: int, depth: int | None = None) -> InputModel:

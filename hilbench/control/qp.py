@@ -9,6 +9,7 @@ the values are gathered from dense matrices in the pattern's CSC order.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -18,12 +19,26 @@ import scipy.sparse as sp
 from hilbench.errors import SolverError
 from hilbench.scenario.model import OsqpConfig
 
-__all__ = ["DenseQp", "QpResult"]
+__all__ = ["DaqpQp", "DenseQp", "QpResult", "QpSolver"]
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
 _OK = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+
+
+class QpSolver(Protocol):
+    """A dense QP backend: set up once for a shape, then ``solve`` with new values."""
+
+    def solve(
+        self,
+        p: FloatArray,
+        q: FloatArray,
+        a: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        x0: FloatArray | None = None,
+    ) -> QpResult: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,8 +64,12 @@ class DenseQp:
         if p_mask.shape != (n, n) or a_mask.shape[1] != n:
             raise SolverError(f"QP shape mismatch: P {p_mask.shape}, A {a_mask.shape}")
         self.n, self.m = n, a_mask.shape[0]
-        pm, self._pr, self._pc = _pattern(np.triu(p_mask))
-        am, self._ar, self._ac = _pattern(a_mask)
+        pm, pr, pc = _pattern(np.triu(p_mask))
+        am, ar, ac = _pattern(a_mask)
+        # flat (C-order) positions of the patterns' values in CSC order: one np.take per
+        # matrix instead of a two-index gather
+        self._pflat = pr * n + pc
+        self._aflat = ar * n + ac
         self._solver = osqp.OSQP()
         self._solver.setup(
             P=pm,
@@ -76,7 +95,9 @@ class DenseQp:
         x0: FloatArray | None = None,
     ) -> QpResult:
         """Update all values and solve, warm-started from ``x0`` or the previous solution."""
-        self._solver.update(q=q, l=lo, u=hi, Px=p[self._pr, self._pc], Ax=a[self._ar, self._ac])
+        px = np.take(p, self._pflat)
+        ax = np.take(a, self._aflat)
+        self._solver.update(q=q, l=lo, u=hi, Px=px, Ax=ax)
         if x0 is not None:
             self._solver.warm_start(x=x0)
         res = self._solver.solve(raise_error=False)
@@ -86,4 +107,55 @@ class DenseQp:
             status=str(res.info.status),
             ok=ok,
             iterations=int(res.info.iter),
+        )
+
+
+_DAQP_INF = 1e30  # DAQP's infinity
+
+
+class DaqpQp:
+    """The same dense QP solved by DAQP (a dual active-set solver for small dense QPs).
+
+    Optional (``pip install hilbench[daqp]``): exact active-set solutions, so no iteration
+    limit to fall back from; cold-started every step.
+    """
+
+    def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
+        try:
+            import daqp
+        except ImportError as exc:
+            raise SolverError(
+                "controller.solver: daqp is not installed (pip install 'hilbench[daqp]')"
+            ) from exc
+        self._daqp = daqp
+        self.n, self.m = p_mask.shape[0], a_mask.shape[0]
+
+    def solve(
+        self,
+        p: FloatArray,
+        q: FloatArray,
+        a: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        x0: FloatArray | None = None,
+    ) -> QpResult:
+        bu = np.minimum(hi, _DAQP_INF)
+        bl = np.maximum(lo, -_DAQP_INF)
+        sense = np.zeros(bu.size, dtype=np.int32)
+        x, _, flag, info = self._daqp.solve(
+            np.ascontiguousarray(p),
+            np.ascontiguousarray(q),
+            np.ascontiguousarray(a),
+            bu,
+            bl,
+            sense,
+        )
+        ok = flag > 0 and bool(np.all(np.isfinite(x)))
+        iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
+        status = "solved" if ok else ("primal infeasible" if flag == -1 else f"daqp exit {flag}")
+        return QpResult(
+            x=np.asarray(x, dtype=np.float64) if ok else None,
+            status=status,
+            ok=ok,
+            iterations=iters,
         )

@@ -15,11 +15,18 @@ __all__ = [
     "ClockConfig",
     "ConstraintConfig",
     "ControllerConfig",
+    "CorruptConfig",
     "DelayConfig",
     "DelayEstimatorConfig",
+    "DuplicateConfig",
+    "FaultsConfig",
+    "GilbertElliottConfig",
     "HorizonConfig",
+    "LossConfig",
     "OsqpConfig",
+    "OutageConfig",
     "PlantConfig",
+    "ReorderConfig",
     "SbwConfig",
     "Scenario",
     "TrackConfig",
@@ -28,6 +35,7 @@ __all__ = [
 
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
+Prob = Annotated[float, Field(ge=0, le=1)]
 
 
 class _Frozen(BaseModel):
@@ -128,6 +136,7 @@ class ControllerConfig(_Frozen):
     """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
 
     kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
+    solver: Literal["osqp", "daqp"] = "osqp"  # daqp: optional dense active-set solver
     np: Annotated[int, Field(ge=1, le=200)] = 20
     nc: Annotated[int, Field(ge=1, le=200)] = 5
     q_yaw: NonNeg = 2000.0
@@ -213,11 +222,31 @@ class DelayConfig(_Frozen):
 
 
 class SbwConfig(_Frozen):
-    """Steer-by-wire node: mailbox sampled only at its cycle starts (phase + j cycle)."""
+    """Steer-by-wire node: mailbox sampled only at its cycle starts (phase + j cycle).
+
+    E2E (docs/faults.md): an SBW_TargetAngle with a bad CRC, a repeated alive counter or a
+    counter jump outside ``counter_window`` is rejected and counted.  After
+    ``timeout_cycles`` cycle starts in a row without a valid command the SBW takes its
+    ``safe_reaction``: ``hold`` keeps the last valid command, ``ramp-to-zero`` ramps the
+    target to 0 at the actuator's rate limit; the next valid command ends it.
+    """
 
     cycle_s: Pos | None = None  # None: equal to Ts
     phase_s: NonNeg = 0.0
     policy: Literal["newest-arrival", "newest-seq"] = "newest-arrival"
+    timeout_cycles: Annotated[int, Field(ge=1, le=100000)] = Field(
+        default=10, description="SBW cycle starts without a valid command before the safe reaction."
+    )
+    safe_reaction: Literal["hold", "ramp-to-zero"] = Field(
+        default="hold", description="What the SBW does after timeout_cycles without a command."
+    )
+    counter_window: Annotated[int, Field(ge=1, le=7)] | None = Field(
+        default=None,
+        description=(
+            "Alive-counter window: forward jumps 1..W and frames up to W behind the newest are "
+            "plausible. null: derived from the delay bound, min(7, max(2, ceil(bound/Ts) + 1))."
+        ),
+    )
 
 
 class BusConfig(_Frozen):
@@ -225,6 +254,91 @@ class BusConfig(_Frozen):
 
     interface: Literal["auto", "virtual", "socketcan", "udp-netns"] = "auto"
     channel: str = "vcan0"
+    dbc_file: str | None = Field(
+        default=None,
+        description=(
+            "DBC for the codec, relative to the scenario file (inside its directory tree or "
+            "the repository's dbc/). null: the repository's dbc/hilbench.dbc."
+        ),
+    )
+
+
+class LossConfig(_Frozen):
+    """Bernoulli loss (netem ``loss p``): each command is dropped with probability ``p``."""
+
+    p: Prob = 0.0
+
+
+class GilbertElliottConfig(_Frozen):
+    """Gilbert-Elliott burst loss (netem ``loss gemodel p r 1-h 1-k``), one step per command.
+
+    A two-state Markov chain (good, bad) moves first (good -> bad with ``p_good_to_bad``,
+    bad -> good with ``p_bad_to_good``); the command is then lost with ``loss_in_good`` or
+    ``loss_in_bad`` of the new state.  It starts good.
+    """
+
+    p_good_to_bad: Prob = 0.0
+    p_bad_to_good: Prob = 1.0
+    loss_in_good: Prob = 0.0
+    loss_in_bad: Prob = 1.0
+
+
+class DuplicateConfig(_Frozen):
+    """Duplication (netem ``duplicate p``): a second copy is forwarded right after the first."""
+
+    p: Prob = 0.0
+
+
+class ReorderConfig(_Frozen):
+    """Reordering: with probability ``p`` a command is held ``extra_delay_s`` longer."""
+
+    p: Prob = 0.0
+    extra_delay_s: Annotated[float, Field(ge=0, le=10)] = 0.0
+
+
+class CorruptConfig(_Frozen):
+    """Corruption (netem ``corrupt p``): ``bits`` distinct payload bits of a copy flipped.
+
+    Patterns the CRC8 could not detect (possible from 3 bits on) are redrawn, so every
+    corrupted frame is detectably corrupt (docs/faults.md).
+    """
+
+    p: Prob = 0.0
+    bits: Annotated[int, Field(ge=1, le=32)] = 1
+
+
+class OutageConfig(_Frozen):
+    """A link outage: no command whose release falls in [start_s, start_s + duration_s)."""
+
+    start_s: NonNeg = 0.0
+    duration_s: Annotated[float, Field(ge=0, le=3600)] = 0.0
+
+
+class FaultsConfig(_Frozen):
+    """Gateway fault injection on the command path (netem vocabulary, docs/faults.md).
+
+    Every fault is off unless given.  Draws come from the scenario seed's own ``faults``
+    stream, so the delays stay those of the fault-free run; ``hilbench sim`` and the bench
+    inject identically.
+    """
+
+    loss: LossConfig | None = None
+    gilbert_elliott: GilbertElliottConfig | None = None
+    duplicate: DuplicateConfig | None = None
+    reorder: ReorderConfig | None = None
+    corrupt: CorruptConfig | None = None
+    outages: list[OutageConfig] = Field(
+        default_factory=list,
+        description="List of {start_s, duration_s} windows [s] in which nothing is forwarded.",
+    )
+
+    @property
+    def active(self) -> bool:
+        """True when any fault is configured."""
+        return any(
+            x is not None
+            for x in (self.loss, self.gilbert_elliott, self.duplicate, self.reorder, self.corrupt)
+        ) or bool(self.outages)
 
 
 class ClockConfig(_Frozen):
@@ -251,6 +365,7 @@ class Scenario(_Frozen):
     sbw: SbwConfig = SbwConfig()
     bus: BusConfig = BusConfig()
     clock: ClockConfig = ClockConfig()
+    faults: FaultsConfig = FaultsConfig()
 
     @model_validator(mode="after")
     def _check(self) -> Scenario:

@@ -128,3 +128,22 @@ def test_infeasible_constraints_fall_back_and_count(path: SinePath, params: Mode
     assert "infeasible" in out.status.lower()
     assert out.delta == pytest.approx(math.radians(10))  # held, then clipped to the limit
     assert ctl.failures == 1
+
+
+def test_daqp_backend_solves_the_same_problem(path: SinePath, params: ModelParams) -> None:
+    """The optional dense active-set backend gives the same closed loop as OSQP (to the
+    accuracy OSQP's tolerances allow) and falls back the same way when infeasible."""
+    pytest.importorskip("daqp", reason="daqp is in the dev extra; pip install 'hilbench[daqp]'")
+    w_osqp, _ = _closed_loop("mpc", path, params)
+    cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": "daqp"})
+    w_daqp, ctl = _closed_loop("mpc", path, params, cfg=cfg)
+    assert ctl.failures == 0  # type: ignore[attr-defined]
+    assert abs(w_daqp - w_osqp) < 0.01
+    bad = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
+    bad._past[0] = 0.5
+    out = bad.step(
+        VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0),
+        DelayFeedback(),
+    )
+    assert out.failed
+    assert "infeasible" in out.status

@@ -1,0 +1,122 @@
+"""Smoke tests of the benchmark scripts: tiny settings, sane numbers (no timing assertions)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def _load(name: str) -> ModuleType:
+    if str(SCRIPTS) not in sys.path:
+        sys.path.insert(0, str(SCRIPTS))
+    return importlib.import_module(name)
+
+
+@pytest.fixture(scope="module")
+def bc() -> ModuleType:
+    return _load("bench_controllers")
+
+
+def _check_row(row: dict[str, object], steps: int) -> None:
+    assert row["steps"] == steps
+    p50, p99, mx = row["p50_ms"], row["p99_ms"], row["max_ms"]
+    assert isinstance(p50, float) and isinstance(p99, float) and isinstance(mx, float)
+    assert 0.0 < p50 <= p99 <= mx
+    assert row["qp_solves"] == steps  # one OSQP solve per step
+    it50, it99 = row["iter_p50"], row["iter_p99"]
+    assert isinstance(it50, float) and isinstance(it99, float)
+    assert 1 <= it50 <= it99
+    diff = row["replay_max_diff_rad"]
+    assert isinstance(diff, float) and diff <= 1e-9  # the replay is the closed loop's work
+    rss0, rss = row["rss_start_mb"], row["peak_rss_mb"]
+    assert isinstance(rss0, float) and isinstance(rss, float)
+    assert 10.0 < rss0 <= rss < 4096.0
+
+
+def test_um_ampc_row_and_profile(bc: ModuleType) -> None:
+    cfg = bc.BenchConfig(
+        scenario="paper-dlc-120", controller="um-ampc", np=10, reps=2, steps=40, profile=True
+    )
+    row = bc.run_config(cfg)
+    _check_row(row, 40)
+    assert row["np_seen"] == [10] and row["nc"] == 2  # np_min = np_max = 10 pins Eq. 8
+    assert 1 <= row["delay_bound_max"] <= 3  # Gaussian delay, peak 3 Ts
+    assert row["verdict"] == "-"  # no target at Np 10
+    prof = row["profile"]
+    buckets = prof["buckets_ms_per_step"]
+    assert set(buckets) == set(bc.BUCKETS)
+    assert buckets["OSQP solve (ADMM iterations)"] > 0.0
+    assert buckets["prediction (Eq. 10-12)"] > 0.0
+    assert abs(sum(prof["share"].values()) - 1.0) < 1e-9
+    assert "tottime" in prof["cprofile_top"]
+
+
+def test_target_verdict(bc: ModuleType) -> None:
+    row = bc.run_config(
+        bc.BenchConfig(scenario="followable-dlc-80", controller="mpc", np=30, reps=1, steps=15)
+    )
+    _check_row(row, 15)
+    assert row["nc"] == 8 and row["delay_bound_max"] == 0
+    assert row["target_p99_ms"] == 1.0
+    assert row["verdict"] == ("PASS" if row["p99_ms"] < 1.0 else "FAIL")
+
+
+def test_main_writes_json_isolated(
+    bc: ModuleType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "bench.json"
+    argv = ["--scenarios", "followable-dlc-80", "--controllers", "mpc", "--np", "8", "12"]
+    argv += ["--reps", "1", "--steps", "10", "--json", str(out)]
+    assert bc.main(argv) == 0  # one spawned process per row
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    rows = doc["rows"]
+    assert [(r["controller"], r["np"], r["nc"]) for r in rows] == [("mpc", 8, 2), ("mpc", 12, 3)]
+    for r in rows:
+        _check_row(r, 10)
+    assert doc["environment"]["osqp"]
+    text = capsys.readouterr().out
+    assert "cpu p99" in text and "followable-dlc-80" in text
+
+
+def test_bad_controller_is_an_argparse_error(bc: ModuleType) -> None:
+    with pytest.raises(SystemExit) as exc:
+        bc.parse_args(["--controllers", "pid"])
+    assert exc.value.code == 2
+
+
+def test_dompc_solves_the_same_problem() -> None:
+    pytest.importorskip("do_mpc")
+    pytest.importorskip("casadi")
+    bd = _load("bench_dompc")
+    # 200 periods at 120 km/h reach the first lane change: the inputs are not trivially 0
+    row = bd.compare(bd.CompareConfig(scenario="paper-dlc-120", np=10, reps=1, steps=200))
+    assert row["steps"] == 200 and row["nc"] == 2
+    assert row["max_abs_u_rad"] > 1e-3
+    assert row["max_u0_diff_tight_rad"] < 1e-5  # OSQP at eps 1e-8 vs IPOPT
+    assert row["max_u0_diff_rad"] < 1e-3  # the shipped OSQP tolerance
+    assert row["same_problem"] == "PASS"
+    assert row["dompc_p50_ms"] > 0.0 and row["hilbench_p50_ms"] > 0.0
+    assert row["ratio_p50"] == pytest.approx(row["dompc_p50_ms"] / row["hilbench_p50_ms"])
+
+
+def test_unknown_qp_backend_is_refused(bc: ModuleType) -> None:
+    with pytest.raises(ValueError, match="solver"), bc.qp_backend("gurobi"):
+        pass
+
+
+def test_daqp_backend_tracks_osqp() -> None:
+    pytest.importorskip("daqp")
+    bc = _load("bench_controllers")
+    cfg = bc.BenchConfig(
+        scenario="paper-dlc-120", controller="mpc", np=10, reps=1, steps=40, solver="daqp"
+    )
+    row = bc.run_config(cfg)
+    assert row["solver"] == "daqp" and row["failures"] == 0
+    assert row["replay_max_diff_rad"] < 1e-3  # same QP, another solver (OSQP eps 1e-4)
