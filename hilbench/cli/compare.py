@@ -1,0 +1,195 @@
+"""``hilbench compare``: controllers x delay distributions x peaks x seeds, the paper's table."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+
+from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.experiments.compare import plan_compare, run_compare
+from hilbench.experiments.executors import make_executor
+from hilbench.experiments.matrix import CompareMatrix
+from hilbench.experiments.results import format_pct
+from hilbench.experiments.stats import COMPARE_METRICS
+from hilbench.experiments.tasks import RunRecord, run_function
+from hilbench.scenario import load_scenario
+
+__all__ = ["ExecutorOpt", "SvgOpt", "WorkersOpt", "compare", "compare_tables", "run_progress"]
+
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--workers", "-j", help="Local worker processes (default: all cores; 1: in-process)."
+    ),
+]
+ExecutorOpt = Annotated[
+    str,
+    typer.Option(
+        "--executor", help="'local' (process pool) or dask://HOST:PORT (a Dask scheduler)."
+    ),
+]
+SvgOpt = Annotated[
+    bool, typer.Option("--svg/--no-svg", help="Also write SVG figures (PNG always).")
+]
+
+
+def run_progress(quiet: bool, label: str) -> Progress:
+    """The progress bar over runs (rich; transient, off with --quiet)."""
+    return Progress(
+        TextColumn(f"[bold]{label}[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=quiet,
+        transient=True,
+    )
+
+
+#: console column: (header, scale applied to the SI value) - yaw and sideslip in milli-units
+_CONSOLE = {
+    "tracking_mean": ("mean e_y\n[m]", 1.0),
+    "tracking_peak": ("peak e_y\n[m]", 1.0),
+    "yaw_rate_mean": ("mean e_r\n[mrad/s]", 1e3),
+    "sideslip_mean": ("mean e_b\n[mrad]", 1e3),
+}
+
+
+def _value_cell(v: object, scale: float) -> str:
+    """``1.449 ± 0.003``: 4 significant digits, the half-width to the same decimal place."""
+    if not isinstance(v, Mapping):
+        return ""
+    mean, hi = v.get("mean"), v.get("hi")
+    if not isinstance(mean, int | float) or not math.isfinite(mean):
+        return "n/a"
+    m = mean * scale
+    d = max(0, 3 - math.floor(math.log10(abs(m)))) if m != 0 else 3
+    text = f"{m:.{d}f}"
+    if isinstance(hi, int | float):
+        text += f" ± {(hi - mean) * scale:.{d}f}"
+    return text
+
+
+def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list[Table]:
+    """One rich table per distribution: rows peak x controller; each cell the value ± 95 %
+    half-width over seeds and, below it, the paired % vs the baseline ± 95 % half-width."""
+    out: list[Table] = []
+    for dist in dict.fromkeys(str(r["distribution"]) for r in table):
+        rows = [r for r in table if r["distribution"] == dist]
+        seeds = sorted({str(r["seeds"]) for r in rows})
+        t = Table(
+            title=f"{dist} delay, {'/'.join(seeds)} seeds", header_style="bold", show_lines=True
+        )
+        t.add_column(escape("peak\n[Ts]"), justify="right", no_wrap=True)
+        t.add_column("controller", no_wrap=True)
+        for cm in COMPARE_METRICS:
+            t.add_column(escape(_CONSOLE.get(cm.key, (cm.label, 1.0))[0]), justify="right")
+        for r in rows:
+            cells = [str(r["peak_ts"]), str(r["controller"])]
+            for cm in COMPARE_METRICS:
+                e = r[cm.key]
+                if not isinstance(e, Mapping):
+                    cells.append("")
+                    continue
+                val = _value_cell(e.get("value"), _CONSOLE.get(cm.key, ("", 1.0))[1])
+                pct = format_pct(e.get("pct"))
+                style = "green" if pct.startswith("-") else ("red" if pct.startswith("+") else "")
+                cells.append(f"{val}\n[{style}]{pct}[/]" if style else f"{val}\n{pct}")
+            t.add_row(*cells)
+        t.caption = (
+            "e_y tracking, e_r yaw-rate, e_b sideslip error. Top: mean over seeds ± 95 % t "
+            f"half-width; below: % vs {baseline} paired by seed ± 95 % t half-width"
+        )
+        out.append(t)
+    return out
+
+
+def _on_record(bar: Progress, task_id: object) -> Callable[[RunRecord], None]:
+    def tick(_: RunRecord) -> None:
+        bar.advance(task_id)  # type: ignore[arg-type]
+
+    return tick
+
+
+@guarded
+def compare(
+    scenario: ScenarioArg,
+    *,
+    controllers: Annotated[
+        str, typer.Option("--controllers", help="Comma list: mpc, ampc, um-ampc, delay-predictor.")
+    ] = "mpc,ampc,um-ampc",
+    distributions: Annotated[
+        str,
+        typer.Option(
+            "--distributions", help="Comma list: gaussian, uniform, exponential, rayleigh."
+        ),
+    ] = "gaussian,uniform,exponential,rayleigh",
+    peaks: Annotated[str, typer.Option("--peaks", help="Delay peaks, multiples of Ts.")] = "1,2,3",
+    seeds: Annotated[
+        int, typer.Option("--seeds", help="Seeds per cell: base seed + 0 .. N-1.")
+    ] = 20,
+    base_seed: Annotated[
+        int | None, typer.Option("--base-seed", help="First seed (default: the scenario's).")
+    ] = None,
+    workers: WorkersOpt = None,
+    executor: ExecutorOpt = "local",
+    out: OutOpt = None,
+    bus: Annotated[
+        str | None,
+        typer.Option("--bus", help="Run on the bench over this bus (virtual, socketcan, ...)."),
+    ] = None,
+    svg: SvgOpt = True,
+    quiet: QuietOpt = False,
+) -> None:
+    """Run the comparison matrix of SCENARIO: print the table, write results and a report."""
+    run_fn = run_function(bus)
+    scn = load_scenario(scenario)
+    matrix = CompareMatrix.from_options(
+        controllers=controllers,
+        distributions=distributions,
+        peaks=peaks,
+        seeds=seeds,
+        base_seed=scn.seed if base_seed is None else base_seed,
+    )
+    out_dir = out if out is not None else Path("runs") / f"{scn.name}-compare"
+    plan = plan_compare(scenario, matrix, out_dir, bus=bus)
+    with make_executor(executor, workers) as ex:
+        if not quiet:
+            console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
+        with run_progress(quiet, "compare") as bar:
+            tid = bar.add_task("runs", total=matrix.size)
+            result = run_compare(
+                scenario,
+                matrix,
+                out_dir=out_dir,
+                executor=ex,
+                run_fn=run_fn,
+                plan=plan,
+                on_record=_on_record(bar, tid),
+            )
+    from hilbench.report import build_compare_report
+
+    report = build_compare_report(
+        result.document(), out_dir, formats=("png", "svg") if svg else ("png",)
+    )
+    if not quiet:
+        for t in compare_tables(result.table, matrix.baseline):
+            console.print(t)
+    console.print(f"results: [bold]{out_dir / 'results.json'}[/], {out_dir / 'results.csv'}")
+    console.print(f"report: [bold]{report}[/]")

@@ -1,0 +1,101 @@
+"""``hilbench sweep``: a parameter study from a sweep YAML file (docs/experiments.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from hilbench.cli.common import OutOpt, QuietOpt, console, guarded
+from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
+from hilbench.experiments.executors import make_executor
+from hilbench.experiments.results import key_metrics
+from hilbench.experiments.sweep import SweepResult, expand_sweep, load_sweep, run_sweep
+from hilbench.experiments.tasks import RunRecord, run_sim_task
+
+__all__ = ["sweep", "sweep_table"]
+
+_SHOWN = (
+    ("tracking_mean_m", "tracking mean [m]"),
+    ("tracking_peak_m", "tracking peak [m]"),
+    ("yaw_rate_mean_rad_s", "yaw-rate mean [rad/s]"),
+    ("sideslip_mean_rad", "sideslip mean [rad]"),
+    ("solver_p50_ms", "solver p50 [ms]"),
+)
+
+
+def sweep_table(res: SweepResult) -> Table:
+    """One row per run: the swept values and the key metrics."""
+    t = Table(title=f"sweep {res.sweep}", header_style="bold")
+    t.add_column("run", justify="right")
+    t.add_column("seed", justify="right")
+    for p in res.params:
+        t.add_column(p, justify="right")
+    for _, label in _SHOWN:
+        t.add_column(label, justify="right")
+    for r in res.runs:
+        m = r["metrics"]
+        km = key_metrics(m) if isinstance(m, dict) else {}
+        vals = [km.get(c) for c, _ in _SHOWN]
+        t.add_row(
+            str(r["index"]),
+            str(r["seed"]),
+            *(f"{r.get(p)}" for p in res.params),
+            *("" if v is None else f"{v:.4g}" for v in vals),
+        )
+    return t
+
+
+@guarded
+def sweep(
+    sweep_file: Annotated[
+        Path, typer.Argument(help="Sweep YAML file.", metavar="SWEEP.yaml", show_default=False)
+    ],
+    *,
+    out: OutOpt = None,
+    workers: WorkersOpt = None,
+    executor: ExecutorOpt = "local",
+    traces: Annotated[
+        bool,
+        typer.Option("--traces/--no-traces", help="Keep every run's directory (trace.csv)."),
+    ] = True,
+    svg: SvgOpt = True,
+    quiet: QuietOpt = False,
+) -> None:
+    """Run every point of SWEEP.yaml; write results.json/.csv (one row per run) and a report."""
+    spec = load_sweep(sweep_file)
+    name = spec.name or sweep_file.stem
+    out_dir = out if out is not None else Path("runs") / f"sweep-{name}"
+    runs = expand_sweep(spec, sweep_file, runs_dir=(out_dir / "runs") if traces else None)
+    with make_executor(executor, workers) as ex:
+        if not quiet:
+            console.print(f"{len(runs)} runs on {ex.name} -> {out_dir}")
+        with run_progress(quiet, "sweep") as bar:
+            tid = bar.add_task("runs", total=len(runs))
+
+            def tick(_: RunRecord) -> None:
+                bar.advance(tid)
+
+            res = run_sweep(
+                spec,
+                sweep_file,
+                runs,
+                out_dir=out_dir,
+                executor=ex,
+                run_fn=run_sim_task,
+                on_record=tick,
+            )
+    from hilbench.experiments.results import load_results
+    from hilbench.report import build_sweep_report
+
+    report = build_sweep_report(
+        load_results(out_dir / "results.json"),
+        out_dir,
+        formats=("png", "svg") if svg else ("png",),
+    )
+    if not quiet:
+        console.print(sweep_table(res))
+    console.print(f"results: [bold]{out_dir / 'results.csv'}[/], {out_dir / 'results.json'}")
+    console.print(f"report: [bold]{report}[/]")

@@ -1,0 +1,162 @@
+"""``hilbench tune``: PSO of the Eq. 8 horizon coefficients with the Eq. 9 fitness."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
+from hilbench.errors import ConfigError
+from hilbench.experiments.executors import make_executor
+from hilbench.experiments.pso import PsoSettings, PsoState
+from hilbench.experiments.tasks import RunRecord, run_sim_task
+from hilbench.experiments.tune import COEFFS, PAPER_PSO, TuneSettings, run_tune, tuned_yaml
+from hilbench.metrics import round_floats
+from hilbench.scenario import load_scenario
+
+__all__ = ["tune"]
+
+
+def _pso(paper: bool, iterations: int | None, particles: int | None, seed: int) -> PsoSettings:
+    base = PAPER_PSO if paper else PsoSettings()
+    return PsoSettings(
+        particles=particles if particles is not None else base.particles,
+        iterations=iterations if iterations is not None else base.iterations,
+        w=base.w,
+        c1=base.c1,
+        c2=base.c2,
+        seed=seed,
+    )
+
+
+@guarded
+def tune(
+    scenario: ScenarioArg,
+    *,
+    iterations: Annotated[
+        int | None, typer.Option("--iterations", "-n", help="PSO iterations in total (default 5).")
+    ] = None,
+    particles: Annotated[
+        int | None, typer.Option("--particles", "-p", help="Swarm size (default 8).")
+    ] = None,
+    paper: Annotated[
+        bool, typer.Option("--paper", help="Table 3: 1000 iterations, 100 particles, w 0.9, c 1.2.")
+    ] = False,
+    checkpoint: Annotated[
+        Path | None,
+        typer.Option("--checkpoint", help="Checkpoint JSON (default OUT/checkpoint.json)."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue from the checkpoint (same settings).")
+    ] = False,
+    controller: Annotated[
+        str | None,
+        typer.Option("--controller", help="ampc or um-ampc (default: the scenario's controller)."),
+    ] = None,
+    seeds: Annotated[int, typer.Option("--seeds", help="Seeds each particle is run on.")] = 2,
+    time_mode: Annotated[
+        str,
+        typer.Option(
+            "--time",
+            help="f_time: 'np' (mean Np, deterministic) or 'wall' (solver p50, not reproducible).",
+        ),
+    ] = "np",
+    np_budget: Annotated[
+        int, typer.Option("--np-budget", help="'np' mode constraint: max Np of a run (steps).")
+    ] = 30,
+    time_weight: Annotated[float, typer.Option("--time-weight", help="k_t of Eq. 9.")] = 0.5,
+    error_weight: Annotated[float, typer.Option("--error-weight", help="k_e of Eq. 9.")] = 0.5,
+    pso_seed: Annotated[int, typer.Option("--pso-seed", help="Seed of the swarm.")] = 0,
+    workers: WorkersOpt = None,
+    executor: ExecutorOpt = "local",
+    out: OutOpt = None,
+    svg: SvgOpt = True,
+    quiet: QuietOpt = False,
+) -> None:
+    """Tune k1, b1, k2, b2, k3, b3 of Eq. 8 by PSO; write OUT/tuned.yaml and a report."""
+    scn = load_scenario(scenario)
+    kind = controller or scn.controller.kind
+    if time_mode not in ("np", "wall"):
+        raise ConfigError(f"--time: expected 'np' or 'wall', got {time_mode!r}")
+    settings = TuneSettings(
+        scenario=str(scenario),
+        controller=kind,
+        seeds=seeds,
+        base_seed=scn.seed,
+        time_mode="np" if time_mode == "np" else "wall",
+        time_weight=time_weight,
+        error_weight=error_weight,
+        np_budget=np_budget,
+    )
+    pso = _pso(paper, iterations, particles, pso_seed)
+    out_dir = out if out is not None else Path("runs") / f"{scn.name}-tune"
+    ckpt = checkpoint if checkpoint is not None else out_dir / "checkpoint.json"
+    per_iter = pso.particles * seeds
+    with make_executor(executor, workers) as ex:
+        if not quiet:
+            console.print(
+                f"PSO {pso.particles} particles x {pso.iterations} iterations x {seeds} seeds "
+                f"on {ex.name}; checkpoint {ckpt}"
+            )
+        with run_progress(quiet, "tune") as bar:
+            tid = bar.add_task("runs", total=per_iter * pso.iterations + seeds)
+
+            def tick(_: RunRecord) -> None:
+                bar.advance(tid)
+
+            def done(st: PsoState) -> None:
+                bar.update(tid, completed=seeds + per_iter * st.iteration)
+                if not quiet:
+                    bar.console.print(f"iteration {st.iteration}: best fitness {st.gbest_f:.6g}")
+
+            res = run_tune(
+                settings,
+                pso,
+                executor=ex,
+                run_fn=run_sim_task,
+                checkpoint=ckpt,
+                resume=resume,
+                on_iteration=done,
+                on_record=tick,
+            )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    note = (
+        f"controller {kind}, f_time '{time_mode}', weights {time_weight}/{error_weight}, "
+        f"{pso.particles} particles x {pso.iterations} iterations, {seeds} seeds"
+    )
+    tuned = out_dir / "tuned.yaml"
+    tuned.write_text(
+        tuned_yaml(res.best, fitness=res.fitness, scenario=str(scenario), note=note),
+        encoding="utf-8",
+    )
+    doc = {
+        "kind": "hilbench.tune",
+        "scenario": str(scenario),
+        "settings": note,
+        "best": res.best,
+        "fitness": res.fitness,
+        "reference": res.reference,
+        "history": res.history,
+    }
+    (out_dir / "tune.json").write_text(
+        json.dumps(round_floats(doc), indent=1, sort_keys=True) + "\n", encoding="utf-8"
+    )
+    from hilbench.report import build_tune_report
+
+    report = build_tune_report(doc, out_dir, formats=("png", "svg") if svg else ("png",))
+    if not quiet:
+        t = Table(title="tuned Eq. 8 coefficients", header_style="bold")
+        t.add_column("coefficient")
+        t.add_column("start", justify="right")
+        t.add_column("tuned", justify="right")
+        for k in COEFFS:
+            t.add_row(k, f"{getattr(scn.controller.horizon, k):.4g}", f"{res.best[k]:.4g}")
+        t.caption = f"fitness {res.fitness:.6g} (start = 1.0)"
+        console.print(t)
+    console.print(f"tuned: [bold]{tuned}[/]")
+    console.print(f"report: [bold]{report}[/]")

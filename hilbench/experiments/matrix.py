@@ -1,0 +1,165 @@
+"""The comparison matrix: controllers x delay distributions x delay peaks x seeds.
+
+Each cell is the base scenario with the overrides ``controller.kind``, ``delay.kind``,
+``delay.peak_ts`` and ``seed = base_seed + i`` (i = 0 .. seeds-1), so the runs of one seed share
+their delay draws across controllers (the gateway's stream depends only on the seed), which is
+what makes the per-seed pairing of :mod:`hilbench.experiments.stats` meaningful.
+Run indices follow the nesting distribution > peak > seed > controller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from hilbench.errors import ConfigError
+from hilbench.experiments.tasks import RunTask
+
+__all__ = [
+    "CONTROLLERS",
+    "DISTRIBUTIONS",
+    "CompareMatrix",
+    "MatrixRun",
+    "cell_name",
+    "expand_matrix",
+    "parse_list",
+]
+
+CONTROLLERS = ("mpc", "ampc", "um-ampc", "delay-predictor")
+DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh")
+
+
+def parse_list(text: str, *, option: str, choices: Sequence[str] | None = None) -> list[str]:
+    """Split ``a,b,c``; every item must be one of ``choices`` (when given), no repeats."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise ConfigError(f"{option}: expected a comma-separated list, got {text!r}")
+    if len(set(items)) != len(items):
+        raise ConfigError(f"{option}: expected no repeated items, got {text!r}")
+    if choices is not None:
+        for it in items:
+            if it not in choices:
+                raise ConfigError(f"{option}: expected items from {', '.join(choices)}, got {it!r}")
+    return items
+
+
+def _peak(text: str) -> float | int:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"--peaks: expected numbers (multiples of Ts), got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ConfigError(f"--peaks: expected numbers > 0, got {text!r}")
+    return int(v) if v.is_integer() else v
+
+
+@dataclass(frozen=True)
+class CompareMatrix:
+    """The matrix of ``hilbench compare``; ``baseline`` is the controller of the % columns."""
+
+    controllers: tuple[str, ...]
+    distributions: tuple[str, ...]
+    peaks: tuple[float | int, ...]
+    seeds: int
+    base_seed: int
+
+    @classmethod
+    def from_options(
+        cls, *, controllers: str, distributions: str, peaks: str, seeds: int, base_seed: int
+    ) -> CompareMatrix:
+        if seeds < 1:
+            raise ConfigError(f"--seeds: expected an integer >= 1, got {seeds}")
+        return cls(
+            controllers=tuple(parse_list(controllers, option="--controllers", choices=CONTROLLERS)),
+            distributions=tuple(
+                parse_list(distributions, option="--distributions", choices=DISTRIBUTIONS)
+            ),
+            peaks=tuple(_peak(p) for p in parse_list(peaks, option="--peaks")),
+            seeds=seeds,
+            base_seed=base_seed,
+        )
+
+    @property
+    def baseline(self) -> str:
+        """MPC when it is in the matrix, else the first controller listed."""
+        return "mpc" if "mpc" in self.controllers else self.controllers[0]
+
+    @property
+    def size(self) -> int:
+        return len(self.controllers) * len(self.distributions) * len(self.peaks) * self.seeds
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "controllers": list(self.controllers),
+            "distributions": list(self.distributions),
+            "peaks_ts": list(self.peaks),
+            "seeds": self.seeds,
+            "base_seed": self.base_seed,
+            "baseline": self.baseline,
+        }
+
+
+@dataclass(frozen=True)
+class MatrixRun:
+    """One run of the matrix: its labels and its task."""
+
+    controller: str
+    distribution: str
+    peak_ts: float | int
+    seed: int
+    seed_index: int
+    task: RunTask
+
+    def labels(self) -> dict[str, object]:
+        return {
+            "index": self.task.index,
+            "controller": self.controller,
+            "distribution": self.distribution,
+            "peak_ts": self.peak_ts,
+            "seed": self.seed,
+        }
+
+
+def cell_name(distribution: str, peak_ts: float | int, controller: str) -> str:
+    """Directory name of a representative run: ``gaussian-p3-um-ampc``."""
+    return f"{distribution}-p{peak_ts:g}-{controller}"
+
+
+def expand_matrix(
+    matrix: CompareMatrix,
+    scenario_path: Path,
+    *,
+    runs_dir: Path | None = None,
+    include_timing: bool = True,
+    bus: str | None = None,
+) -> list[MatrixRun]:
+    """All runs of the matrix. The first seed of every cell writes its run directory to
+    ``runs_dir/<cell_name>`` (the representative run the figures read)."""
+    out: list[MatrixRun] = []
+    idx = 0
+    for dist in matrix.distributions:
+        for peak in matrix.peaks:
+            for i in range(matrix.seeds):
+                seed = matrix.base_seed + i
+                for ctrl in matrix.controllers:
+                    run_dir = None
+                    if runs_dir is not None and i == 0:
+                        run_dir = str(runs_dir / cell_name(dist, peak, ctrl))
+                    task = RunTask(
+                        index=idx,
+                        scenario_path=str(scenario_path),
+                        overrides=(
+                            ("controller.kind", ctrl),
+                            ("delay.kind", dist),
+                            ("delay.peak_ts", peak),
+                            ("seed", seed),
+                        ),
+                        out_dir=run_dir,
+                        include_timing=include_timing,
+                        bus=bus,
+                    )
+                    out.append(MatrixRun(ctrl, dist, peak, seed, i, task))
+                    idx += 1
+    return out
