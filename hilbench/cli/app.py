@@ -10,6 +10,7 @@ from hilbench import __version__
 from hilbench.cli.compare import compare
 from hilbench.cli.export import export
 from hilbench.cli.node import node
+from hilbench.cli.replay import replay
 from hilbench.cli.report import report
 from hilbench.cli.run import run
 from hilbench.cli.schema import schema
@@ -52,6 +53,7 @@ app.command("tune")(tune)
 app.command("report")(report)
 app.command("run")(run)
 app.command("node")(node)
+app.command("replay")(replay)
 app.add_typer(vcan_app, name="vcan")
 app.command("export")(export)
 app.command("schema")(schema)
