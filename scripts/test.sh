@@ -38,6 +38,16 @@ tier() {  # tier NAME LOGFILE CMD...: run a pytest tier, keep its closing line f
 
 step "setup" bash scripts/setup.sh || exit 1
 step "test dependencies (apt)" bash scripts/setup_test_deps.sh || fail=1
+vm_ready=0
+if [ ! -e /sys/class/net/vcan0 ]; then
+    before=$fail
+    if step "vm setup" bash scripts/vm/setup.sh; then
+        vm_ready=1
+    elif [ "${CI:-}" != "true" ]; then
+        echo "VM setup failed (see above): the VM tests will report it; in CI this fails"
+        fail=$before
+    fi
+fi
 step "ruff check" .venv/bin/ruff check .
 step "ruff format" .venv/bin/ruff format --check .
 step "mypy" .venv/bin/mypy
@@ -49,7 +59,7 @@ if [ -e /sys/class/net/vcan0 ]; then
     tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan
 else
     before=$fail
-    if step "vm setup" bash scripts/vm/setup.sh; then
+    if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
         tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
             .venv/bin/python -m pytest -q -p no:cacheprovider -m vcan tests/vcan
         rc=$?
@@ -57,9 +67,8 @@ else
             echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"
             fail=$before
         fi
-    elif [ "${CI:-}" != "true" ]; then
-        echo "vcan tier skipped: scripts/vm/setup.sh failed (see above); in CI this fails"
-        fail=$before
+    else
+        echo "vcan tier skipped: no VM here (scripts/vm/setup.sh failed); in CI this fails"
     fi
 fi
 
