@@ -2,7 +2,8 @@
 
 One :class:`Codec` per node (it holds that node's transmit alive counters and receive counter
 state; it is not meant to be shared between threads).  The database is loaded once per path
-(``cantools.database.load_file(path, strict=True)``) and cached.
+(``cantools.database.load_file(path, strict=True)``) and cached; it must hold every message of
+the bench (a DBC missing one is refused with the names of the missing messages).
 
 Encoding refuses any value outside its DBC range, NaN or infinite, with a :class:`BusError`
 naming the message and the signal.  E2E frames get their alive counter and CRC filled in
@@ -23,6 +24,7 @@ import can
 import cantools
 from cantools.database.can import Database
 from cantools.database.can import Message as DbcMessage
+from cantools.database.errors import Error as CantoolsError
 from cantools.database.errors import UnsupportedDatabaseFormatError
 
 from hilbench.bus.e2e import COUNTER_MODULO, CounterTracker, e2e_crc
@@ -37,12 +39,14 @@ from hilbench.bus.messages import (
     Heartbeat,
     NodeId,
     SbwArrival,
+    SbwFault,
     SbwStatus,
     SbwStatusEcho,
     SbwStatusMailbox,
     SbwTargetAngle,
     VcuTargetAngle,
     VehHeading,
+    VehLateral,
     VehPosition,
     VehStamp,
     VehSteering,
@@ -81,10 +85,12 @@ _CLASSES: dict[str, tuple[type[BusMessage], dict[str, Any]]] = {
     "SBW_StatusEcho": (SbwStatusEcho, {}),
     "SBW_StatusMailbox": (SbwStatusMailbox, {}),
     "SBW_Arrival": (SbwArrival, {}),
+    "SBW_Fault": (SbwFault, {}),
     "VEH_Stamp": (VehStamp, {}),
     "VEH_Position": (VehPosition, {}),
     "VEH_Heading": (VehHeading, {}),
     "VEH_Velocity": (VehVelocity, {}),
+    "VEH_Lateral": (VehLateral, {}),
     "VEH_Steering": (VehSteering, {}),
     "GW_Diag": (GwDiag, {}),
     **{f"HB_{n.name}": (Heartbeat, {"node": n}) for n in NodeId},
@@ -149,11 +155,15 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
 def _load(path: str) -> tuple[Database, dict[str, _Frame]]:
     try:
         db = cantools.database.load_file(path, strict=True)
-    except (OSError, UnsupportedDatabaseFormatError, ValueError) as exc:
-        raise BusError(f"{path}: cannot load the DBC: {exc}") from exc
+    except (OSError, UnsupportedDatabaseFormatError, CantoolsError, ValueError, KeyError) as exc:
+        why = " ".join(str(exc).split()) or type(exc).__name__
+        raise BusError(f"{path}: cannot load the DBC: {why}") from exc
     if not isinstance(db, Database):
         raise BusError(f"{path}: not a CAN database")
     frames = {m.name: _check_layout(path, m) for m in db.messages}
+    missing = [name for name in _CLASSES if name not in frames]
+    if missing:
+        raise BusError(f"{path}: the DBC lacks message(s) the bench needs: {', '.join(missing)}")
     return db, frames
 
 
@@ -195,6 +205,13 @@ class Codec:
     def frame_id(self, name: str) -> int:
         """Arbitration id of DBC message ``name``."""
         return self._frame(name).message.frame_id
+
+    def layout(self, name: str) -> tuple[int, int]:
+        """(data bytes, CRC byte index) of E2E message ``name`` (BusError if not E2E)."""
+        f = self._frame(name)
+        if f.data_id is None:
+            raise BusError(f"{name} is not E2E-protected")
+        return f.message.length, f.crc_byte
 
     def frame_name(self, frame_id: int, is_extended: bool = False) -> str | None:
         """DBC message name of an arbitration id, or None if it is not ours."""

@@ -6,8 +6,11 @@ stamps and sequence numbers against a running reference (the newest value seen),
 valid as long as consecutive records are less than half a wrap period apart (35.8 min for
 stamps, 32768 for sequence numbers).
 
-Assemblers ignore frames whose ``e2e`` verdict has a bad CRC (counted in ``rejected``);
-a counter jump is not a reason to discard data that passed its CRC.
+Assemblers judge every decoded frame with a :class:`~hilbench.bus.e2e.CounterGuard` per
+message (:class:`StreamGuards`): frames with a bad CRC, a repeated counter or a jump no
+window explains are not used (counted in ``rejected``); only accepted frames move a guard,
+so a stray frame on one of our IDs cannot shift the genuine sequence.  A message built in
+Python (``e2e`` None, never on the wire) is taken as is.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass
 
+from hilbench.bus.e2e import CounterGuard, E2EVerdict
 from hilbench.bus.messages import (
     BusMessage,
     E2EMessage,
@@ -25,6 +29,7 @@ from hilbench.bus.messages import (
     TargetAngle,
     VcuTargetAngle,
     VehHeading,
+    VehLateral,
     VehPosition,
     VehStamp,
     VehSteering,
@@ -38,6 +43,7 @@ __all__ = [
     "FeedbackAssembler",
     "StateAssembler",
     "StateFrames",
+    "StreamGuards",
     "arrival_to_message",
     "command_to_message",
     "latch_to_messages",
@@ -46,9 +52,11 @@ __all__ = [
     "state_to_messages",
 ]
 
-StateFrames = tuple[VehStamp, VehPosition, VehHeading, VehVelocity, VehSteering]
-_STATE_KINDS = (VehStamp, VehPosition, VehHeading, VehVelocity, VehSteering)
-_SAMPLE_BITS = 8
+StateFrames = tuple[VehStamp, VehPosition, VehHeading, VehVelocity, VehLateral, VehSteering]
+_STATE_KINDS = (VehStamp, VehPosition, VehHeading, VehVelocity, VehLateral, VehSteering)
+_TIE_MODULO = 16  # the state frames of one sample are tied by their 4-bit alive counter
+#: Receive tolerance of the guards of cyclic frames: up to 2 frames lost in a row still pass.
+CYCLIC_WINDOW = 3
 
 
 def quantise_us(t_s: float) -> float:
@@ -56,8 +64,53 @@ def quantise_us(t_s: float) -> float:
     return round(t_s * 1e6) * 1e-6
 
 
-def _crc_bad(msg: BusMessage) -> bool:
-    return isinstance(msg, E2EMessage) and msg.e2e is not None and not msg.e2e.crc_ok
+class StreamGuards:
+    """One :class:`CounterGuard` per message name (window ``window``, no late frames).
+
+    :meth:`judge` returns the verdict on a decoded message and updates its stream's guard;
+    ``rejected_crc`` and ``rejected_counter`` count the refusals.
+    """
+
+    def __init__(self, window: int = CYCLIC_WINDOW, late: int = 0) -> None:
+        self.window = window
+        self.late = late
+        self._guards: dict[str, CounterGuard] = {}
+        self.rejected_crc = 0
+        self.rejected_counter = 0
+
+    def guard(self, name: str) -> CounterGuard:
+        """The guard of message ``name`` (created on first use)."""
+        g = self._guards.get(name)
+        if g is None:
+            g = self._guards[name] = CounterGuard(self.window, self.late)
+        return g
+
+    def check(self, msg: BusMessage) -> E2EVerdict:
+        """The verdict on ``msg`` without changing any state."""
+        if not isinstance(msg, E2EMessage) or msg.e2e is None or msg.alive is None:
+            return E2EVerdict.OK
+        return self.guard(msg.frame_name()).check(msg.alive, msg.e2e.crc_ok)
+
+    def update(self, msg: BusMessage, verdict: E2EVerdict) -> None:
+        """Take ``verdict`` on ``msg`` into its guard and the counts."""
+        if not isinstance(msg, E2EMessage) or msg.e2e is None or msg.alive is None:
+            return
+        self.guard(msg.frame_name()).update(msg.alive, verdict)
+        if verdict is E2EVerdict.BAD_CRC:
+            self.rejected_crc += 1
+        elif not verdict.accepted:
+            self.rejected_counter += 1
+
+    def judge(self, msg: BusMessage) -> bool:
+        """True if ``msg`` is accepted (its guard updated either way)."""
+        verdict = self.check(msg)
+        self.update(msg, verdict)
+        return verdict.accepted
+
+    @property
+    def rejected(self) -> int:
+        """Frames refused so far."""
+        return self.rejected_crc + self.rejected_counter
 
 
 # --- commands -------------------------------------------------------------------------------
@@ -81,16 +134,19 @@ def message_to_command(msg: TargetAngle, *, seq_reference: int, time_reference_s
 
 
 def state_to_messages(state: VehicleState, counter: int) -> StateFrames:
-    """The five VEH_* frames of one state sample, tied by ``counter`` (wraps at 256).
+    """The six VEH_* frames of one state sample, tied by the alive counter ``counter`` mod 16.
 
-    The axle slip angles and forces of ``VehicleState`` are not on the bus.
+    Sample k is sent with ``counter = k``, so each message's alive counter also steps by one
+    per frame.  The axle slip angles and forces of ``VehicleState`` are not on the bus.
     """
+    a = counter % _TIE_MODULO
     return (
-        VehStamp(counter, state.t, state.ay),
-        VehPosition(counter, state.x, state.y),
-        VehHeading(counter, state.psi, state.r),
-        VehVelocity(counter, state.vx, state.vy),
-        VehSteering(counter, state.delta, state.delta_rate),
+        VehStamp(state.t, state.ay, alive=a),
+        VehPosition(state.x, state.y, alive=a),
+        VehHeading(state.psi, alive=a),
+        VehVelocity(state.vx, alive=a),
+        VehLateral(state.vy, state.r, alive=a),
+        VehSteering(state.delta, state.delta_rate, alive=a),
     )
 
 
@@ -100,6 +156,7 @@ class _PendingSample:
     pos: VehPosition | None = None
     head: VehHeading | None = None
     vel: VehVelocity | None = None
+    lat: VehLateral | None = None
     steer: VehSteering | None = None
 
     def put(self, msg: BusMessage) -> None:
@@ -111,6 +168,8 @@ class _PendingSample:
             self.head = msg
         elif isinstance(msg, VehVelocity):
             self.vel = msg
+        elif isinstance(msg, VehLateral):
+            self.lat = msg
         elif isinstance(msg, VehSteering):
             self.steer = msg
 
@@ -118,42 +177,67 @@ class _PendingSample:
 class StateAssembler:
     """Collects VEH_* frames; returns the ``VehicleState`` once a sample is complete.
 
-    A sample is complete when all five frames with one sample counter have arrived, in any
-    order.  At most ``max_pending`` incomplete samples are kept (oldest dropped, counted in
-    ``dropped``), so memory stays bounded.  The sample time is unwrapped near the previous
-    sample's time (initially ``reference_s``).
+    A sample is complete when all six frames with one alive counter have arrived, in any
+    order, each accepted by its stream's guard (:class:`StreamGuards`: good CRC, counter
+    moved by 1..``window``).  A complete sample whose time does not advance past the
+    previous one is stale: it is refused and counted in ``stale``.  At most ``max_pending``
+    incomplete samples are kept (oldest dropped, counted in ``dropped``), so memory stays
+    bounded.  The sample time is unwrapped near the previous sample's time (initially
+    ``reference_s``).
     """
 
-    def __init__(self, reference_s: float = 0.0, max_pending: int = 4) -> None:
+    def __init__(
+        self, reference_s: float = 0.0, max_pending: int = 4, window: int = CYCLIC_WINDOW
+    ) -> None:
         self._reference_s = reference_s
+        self._last_t: float | None = None
         self._max_pending = max(1, max_pending)
         self._pending: OrderedDict[int, _PendingSample] = OrderedDict()
+        self.guards = StreamGuards(window)
         self.dropped = 0
+        self.stale = 0
+
+    @property
+    def rejected(self) -> int:
+        """State frames refused by their guards (bad CRC, repeated or jumping counter)."""
+        return self.guards.rejected
 
     def add(self, msg: BusMessage) -> VehicleState | None:
         """Feed one decoded message (others than VEH_* are ignored)."""
         if not isinstance(msg, _STATE_KINDS):
             return None
-        key = msg.counter % (1 << _SAMPLE_BITS)
+        if not self.guards.judge(msg):
+            return None
+        key = (msg.alive if msg.alive is not None else 0) % _TIE_MODULO
         p = self._pending.setdefault(key, _PendingSample())
         p.put(msg)
-        stamp, pos, head, vel, steer = p.stamp, p.pos, p.head, p.vel, p.steer
-        if stamp is None or pos is None or head is None or vel is None or steer is None:
+        stamp, pos, head, vel, lat, steer = p.stamp, p.pos, p.head, p.vel, p.lat, p.steer
+        if (
+            stamp is None
+            or pos is None
+            or head is None
+            or vel is None
+            or lat is None
+            or steer is None
+        ):
             while len(self._pending) > self._max_pending:
                 self._pending.popitem(last=False)
                 self.dropped += 1
             return None
         del self._pending[key]
         t = unwrap_s(stamp.t_s, self._reference_s)
-        self._reference_s = t
+        if self._last_t is not None and t <= self._last_t:
+            self.stale += 1
+            return None
+        self._reference_s = self._last_t = t
         return VehicleState(
             t=t,
             x=pos.x,
             y=pos.y,
             psi=head.psi,
             vx=vel.vx,
-            vy=vel.vy,
-            r=head.r,
+            vy=lat.vy,
+            r=lat.r,
             delta=steer.delta,
             delta_rate=steer.delta_rate,
             ay=stamp.ay,
@@ -218,8 +302,13 @@ class FeedbackAssembler:
         self._pending: OrderedDict[int, _PendingLatch] = OrderedDict()
         self._arrivals: list[ArrivalReport] = []
         self._latches: list[LatchReport] = []
-        self.rejected = 0
+        self.guards = StreamGuards()
         self.unmatched = 0
+
+    @property
+    def rejected(self) -> int:
+        """Feedback frames refused by their guards (bad CRC, repeated or jumping counter)."""
+        return self.guards.rejected
 
     def note_sent(self, cmd: Command) -> None:
         """Remember a command this VCU sent (its stamp as the wire carries it)."""
@@ -234,8 +323,7 @@ class FeedbackAssembler:
         """Feed one decoded message; True if it was a feedback frame (used or rejected)."""
         if not isinstance(msg, SbwArrival | SbwStatus | SbwStatusEcho | SbwStatusMailbox):
             return False
-        if _crc_bad(msg):
-            self.rejected += 1
+        if not self.guards.judge(msg):
             return True
         if isinstance(msg, SbwArrival):
             self._add_arrival(msg)

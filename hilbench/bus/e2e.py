@@ -10,12 +10,18 @@ The profile (modelled on AUTOSAR E2E profile 1, not claimed bit-compatible with 
 * **Alive counter**: 4 bits, +1 per frame sent, 15 wraps to 0. A receiver computes
   ``delta = (new - previous) mod 16``: 1 is a good frame, 0 a repeated frame, 2..15 means
   ``delta - 1`` frames were lost (or the frame came out of order).
+
+:class:`CounterTracker` is the codec's plain verdict (delta against the previous frame with a
+good CRC).  :class:`CounterGuard` is what a receiving node decides with: it accepts a frame
+or not, and only accepted frames move its reference, so a stray frame cannot shift the
+sequence of the genuine ones (see :class:`E2EVerdict` and docs/can.md).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from enum import Enum
 
 from hilbench.errors import ConfigError
 
@@ -24,8 +30,10 @@ __all__ = [
     "CRC8_SAE_J1850_INIT",
     "CRC8_SAE_J1850_POLY",
     "CRC8_SAE_J1850_XOR_OUT",
+    "CounterGuard",
     "CounterTracker",
     "E2EStatus",
+    "E2EVerdict",
     "counter_delta",
     "crc8_sae_j1850",
     "e2e_crc",
@@ -119,3 +127,100 @@ class CounterTracker:
             self._last.clear()
         else:
             self._last.pop(name, None)
+
+
+class E2EVerdict(Enum):
+    """A receiver's decision on one frame of a protected stream (AUTOSAR profile 1 names).
+
+    Accepted: ``OK`` (the counter moved forward by 1..window: ``delta - 1`` frames lost or
+    still in flight), ``INITIAL`` (the first frame), ``LATE`` (a frame at most ``late``
+    behind the newest accepted one and not seen yet: it was overtaken, e.g. by a shorter
+    gateway delay), ``RESYNC`` (the second of two consecutive frames after a jump: the
+    reference restarts there).  Rejected: ``BAD_CRC``, ``REPEATED`` (a counter already
+    accepted: a duplicate), ``WRONG_SEQUENCE`` (a jump no window explains).
+    """
+
+    OK = "ok"
+    INITIAL = "initial"
+    LATE = "late"
+    RESYNC = "resync"
+    BAD_CRC = "bad-crc"
+    REPEATED = "repeated"
+    WRONG_SEQUENCE = "wrong-sequence"
+
+    @property
+    def accepted(self) -> bool:
+        """True for the verdicts under which the frame's data may be used."""
+        return self in (E2EVerdict.OK, E2EVerdict.INITIAL, E2EVerdict.LATE, E2EVerdict.RESYNC)
+
+
+class CounterGuard:
+    """Receive-side acceptance of one message stream by its CRC and alive counter.
+
+    With ``delta = (counter - ref) mod 16`` against the newest accepted counter ``ref``:
+    ``1 <= delta <= window`` is OK; ``delta >= 16 - late`` is LATE (once per counter);
+    ``delta == 0`` or a counter accepted recently is REPEATED; anything else is
+    WRONG_SEQUENCE, and a second frame right after it (``delta`` 1 from the rejected one)
+    is RESYNC.  Only :meth:`update` (or :meth:`judge`) changes the state, and a frame with a
+    bad CRC never does.  ``window + late`` must stay below 16 so that a repeat is
+    recognisable.
+    """
+
+    def __init__(self, window: int = 1, late: int = 0) -> None:
+        if not 1 <= window < COUNTER_MODULO:
+            raise ConfigError(f"counter window must be in 1..15, got {window}")
+        if not 0 <= late < COUNTER_MODULO - window:
+            raise ConfigError(f"late window must be in 0..{15 - window}, got {late}")
+        self.window = window
+        self.late = late
+        self._ref: int | None = None
+        self._recent: set[int] = set()
+        self._candidate: int | None = None
+
+    def check(self, counter: int, crc_ok: bool) -> E2EVerdict:
+        """The verdict on a frame with alive counter ``counter`` (no state change)."""
+        if not crc_ok:
+            return E2EVerdict.BAD_CRC
+        c = counter % COUNTER_MODULO
+        if self._ref is None:
+            return E2EVerdict.INITIAL
+        delta = counter_delta(c, self._ref)
+        if delta == 0 or c in self._recent:
+            return E2EVerdict.REPEATED
+        if delta <= self.window:
+            return E2EVerdict.OK
+        if delta >= COUNTER_MODULO - self.late:
+            return E2EVerdict.LATE
+        if self._candidate is not None and counter_delta(c, self._candidate) == 1:
+            return E2EVerdict.RESYNC
+        return E2EVerdict.WRONG_SEQUENCE
+
+    def update(self, counter: int, verdict: E2EVerdict) -> None:
+        """Take ``verdict`` (from :meth:`check` of this ``counter``) into the state."""
+        c = counter % COUNTER_MODULO
+        if verdict in (E2EVerdict.OK, E2EVerdict.INITIAL, E2EVerdict.RESYNC):
+            if verdict is not E2EVerdict.OK:
+                self._recent.clear()
+            self._ref = c
+            self._candidate = None
+        elif verdict is E2EVerdict.LATE:
+            pass
+        elif verdict is E2EVerdict.WRONG_SEQUENCE:
+            self._candidate = c
+            return
+        else:
+            return
+        ref = c if self._ref is None else self._ref
+        self._recent = {x for x in (*self._recent, c) if counter_delta(ref, x) <= self.late}
+
+    def judge(self, counter: int, crc_ok: bool) -> E2EVerdict:
+        """:meth:`check` then :meth:`update`: the verdict, state updated."""
+        verdict = self.check(counter, crc_ok)
+        self.update(counter, verdict)
+        return verdict
+
+    def reset(self) -> None:
+        """Forget everything (the next frame is INITIAL)."""
+        self._ref = None
+        self._recent.clear()
+        self._candidate = None

@@ -144,14 +144,50 @@ class CandumpLogWriter(can.Listener):
         self.stop()
 
 
-def read_candump_log(path: str | Path) -> Iterator[can.Message]:
+class _CompleteLines:
+    """A text file seen line by line, without a last line that lacks its newline."""
+
+    def __init__(self, fh: TextIO, on_truncated: Callable[[str], None] | None) -> None:
+        self._fh = fh
+        self._on_truncated = on_truncated
+
+    def read(self, size: int = -1) -> str:  # pragma: no cover - python-can only iterates
+        raise OSError("line access only")
+
+    def __iter__(self) -> Iterator[str]:
+        for line in self._fh:
+            if line.endswith("\n"):
+                yield line
+            elif self._on_truncated is not None:
+                self._on_truncated(line)
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+def read_candump_log(
+    path: str | Path,
+    *,
+    skip_truncated: bool = False,
+    on_truncated: Callable[[str], None] | None = None,
+) -> Iterator[can.Message]:
     """The frames of a ``candump -L`` log, in order (python-can's ``CanutilsLogReader``).
 
-    Streams the file; the stamps are the logged ones (s).
+    Streams the file; the stamps are the logged ones (s).  With ``skip_truncated`` a last
+    line without its newline (a writer killed mid-line) is skipped and passed to
+    ``on_truncated`` instead of failing the read.
     """
+    if not skip_truncated:
+        try:
+            reader = CanutilsLogReader(str(path))
+        except OSError as exc:
+            raise BusError(f"cannot read candump log {path}: {exc}") from exc
+        with reader:
+            yield from reader
+        return
     try:
-        reader = CanutilsLogReader(str(path))
+        fh = Path(path).open(encoding="ascii", errors="replace", newline="\n")  # noqa: SIM115
     except OSError as exc:
         raise BusError(f"cannot read candump log {path}: {exc}") from exc
-    with reader:
-        yield from reader
+    with CanutilsLogReader(_CompleteLines(fh, on_truncated)) as lines:  # type: ignore[arg-type]
+        yield from lines

@@ -8,9 +8,11 @@ its DBC range is refused.  A decoded message holds the *wire* values: stamps wra
 [0, 4294.967296) s, ``seq`` in [0, 65536) -- unwrap them with :mod:`hilbench.bus.wrap` or
 the assemblers in :mod:`hilbench.bus.convert`.
 
-E2E-protected messages (all but the ``VEH_*`` state frames) have two keyword-only fields
-that take no part in equality: ``alive`` (the alive counter; ``None`` on encode lets the
-codec count) and ``e2e`` (set by decode: CRC and counter verdict).
+Every message is E2E-protected (alive counter + CRC8, docs/can.md) and has two keyword-only
+fields that take no part in equality: ``alive`` (the alive counter; ``None`` on encode lets
+the codec count) and ``e2e`` (set by decode: CRC and counter verdict).  The six ``VEH_*``
+frames of one state sample are tied by equal alive counters (as the three ``SBW_Status*``
+frames of one latch report are).
 """
 
 from __future__ import annotations
@@ -33,7 +35,9 @@ __all__ = [
     "Heartbeat",
     "NodeId",
     "NodeState",
+    "SafeReaction",
     "SbwArrival",
+    "SbwFault",
     "SbwStatus",
     "SbwStatusEcho",
     "SbwStatusMailbox",
@@ -42,6 +46,7 @@ __all__ = [
     "TickPhase",
     "VcuTargetAngle",
     "VehHeading",
+    "VehLateral",
     "VehPosition",
     "VehStamp",
     "VehSteering",
@@ -96,13 +101,29 @@ class TickPhase(_WireEnum):
 
 
 class GwFault(_WireEnum):
-    """Fault the gateway injected into one command (GW_Diag ``FaultCode``)."""
+    """Fault the gateway injected into one command (GW_Diag ``FaultCode``, docs/faults.md).
+
+    ``DROP`` Bernoulli loss (``faults.loss``), ``DUPLICATE`` a second copy forwarded right
+    after the first, ``CORRUPT`` bits flipped in one forwarded copy, ``EXTRA_DELAY`` the
+    reorder delay added, ``BURST_DROP`` lost in the Gilbert-Elliott channel, ``OUTAGE``
+    dropped because its release fell inside an outage window.
+    """
 
     NONE = 0
     DROP = 1
     DUPLICATE = 2
     CORRUPT = 3
     EXTRA_DELAY = 4
+    BURST_DROP = 5
+    OUTAGE = 6
+
+
+class SafeReaction(_WireEnum):
+    """SBW safe reaction state (SBW_Fault ``SafeReaction``): none, or the configured one."""
+
+    NONE = 0
+    HOLD = 1
+    RAMP_TO_ZERO = 2
 
 
 class FieldKind(Enum):
@@ -281,80 +302,98 @@ class SbwArrival(E2EMessage):
     arrived_s: float
 
 
-# --- vehicle state (no E2E; tied by the 8-bit sample counter) -------------------------------
+@dataclass(frozen=True, slots=True)
+class SbwFault(E2EMessage):
+    """SBW fault account (event: sent at a cycle start when one of its values changed).
+
+    Cumulative counts since the start of the run, wrapping at 2^16 on the wire:
+    ``rejected_crc`` target-angle frames rejected for a bad CRC, ``rejected_counter`` rejected
+    for a repeated or implausible alive counter, ``safe_reactions`` entries into the safe
+    reaction; ``reaction`` the current safe-reaction state.
+    """
+
+    FRAME: ClassVar[str] = "SBW_Fault"
+    FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
+        FieldSpec("rejected_crc", "RejectedCrc", _K.WRAP),
+        FieldSpec("rejected_counter", "RejectedCounter", _K.WRAP),
+        FieldSpec("safe_reactions", "SafeReactions", _K.WRAP),
+        FieldSpec("reaction", "SafeReaction", _K.ENUM, SafeReaction),
+    )
+    rejected_crc: int
+    rejected_counter: int
+    safe_reactions: int
+    reaction: SafeReaction = SafeReaction.NONE
+
+
+# --- vehicle state (E2E; the six frames of one sample carry equal alive counters) -----------
 
 
 @dataclass(frozen=True, slots=True)
-class VehStamp(BusMessage):
-    """Sample time t_k (s) of the state frames with the same ``counter``; lateral accel."""
+class VehStamp(E2EMessage):
+    """Sample time t_k (s) of the state frames with the same alive counter; lateral accel."""
 
     FRAME: ClassVar[str] = "VEH_Stamp"
     FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("counter", "SampleCounter", _K.WRAP),
         FieldSpec("t_s", "SampleTime", _K.STAMP),
         FieldSpec("ay", "Ay", _K.PHYS),
     )
-    counter: int
     t_s: float
     ay: float
 
 
 @dataclass(frozen=True, slots=True)
-class VehPosition(BusMessage):
+class VehPosition(E2EMessage):
     """Ground-frame CG position x, y (m)."""
 
     FRAME: ClassVar[str] = "VEH_Position"
     FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("counter", "SampleCounter", _K.WRAP),
         FieldSpec("x", "X", _K.PHYS),
         FieldSpec("y", "Y", _K.PHYS),
     )
-    counter: int
     x: float
     y: float
 
 
 @dataclass(frozen=True, slots=True)
-class VehHeading(BusMessage):
-    """Yaw ``psi`` (rad, unwrapped) and yaw rate ``r`` (rad/s)."""
+class VehHeading(E2EMessage):
+    """Yaw ``psi`` (rad, unwrapped)."""
 
     FRAME: ClassVar[str] = "VEH_Heading"
+    FIELDS: ClassVar[tuple[FieldSpec, ...]] = (FieldSpec("psi", "Psi", _K.PHYS),)
+    psi: float
+
+
+@dataclass(frozen=True, slots=True)
+class VehVelocity(E2EMessage):
+    """Body-frame longitudinal CG velocity ``vx`` (m/s)."""
+
+    FRAME: ClassVar[str] = "VEH_Velocity"
+    FIELDS: ClassVar[tuple[FieldSpec, ...]] = (FieldSpec("vx", "Vx", _K.PHYS),)
+    vx: float
+
+
+@dataclass(frozen=True, slots=True)
+class VehLateral(E2EMessage):
+    """The lateral-dynamics states: body-frame ``vy`` (m/s) and yaw rate ``r`` (rad/s)."""
+
+    FRAME: ClassVar[str] = "VEH_Lateral"
     FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("counter", "SampleCounter", _K.WRAP),
-        FieldSpec("psi", "Psi", _K.PHYS),
+        FieldSpec("vy", "Vy", _K.PHYS),
         FieldSpec("r", "YawRate", _K.PHYS),
     )
-    counter: int
-    psi: float
+    vy: float
     r: float
 
 
 @dataclass(frozen=True, slots=True)
-class VehVelocity(BusMessage):
-    """Body-frame CG velocities ``vx``, ``vy`` (m/s)."""
-
-    FRAME: ClassVar[str] = "VEH_Velocity"
-    FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("counter", "SampleCounter", _K.WRAP),
-        FieldSpec("vx", "Vx", _K.PHYS),
-        FieldSpec("vy", "Vy", _K.PHYS),
-    )
-    counter: int
-    vx: float
-    vy: float
-
-
-@dataclass(frozen=True, slots=True)
-class VehSteering(BusMessage):
+class VehSteering(E2EMessage):
     """Actual front-wheel angle ``delta`` (rad) and its rate (rad/s)."""
 
     FRAME: ClassVar[str] = "VEH_Steering"
     FIELDS: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("counter", "SampleCounter", _K.WRAP),
         FieldSpec("delta", "Delta", _K.PHYS),
         FieldSpec("delta_rate", "DeltaRate", _K.PHYS),
     )
-    counter: int
     delta: float
     delta_rate: float
 

@@ -12,7 +12,7 @@ import typer
 
 from hilbench.bus.factory import open_bus
 from hilbench.cli.common import ScenarioArg, err_console, guarded
-from hilbench.errors import HilbenchError
+from hilbench.errors import ConfigError, HilbenchError
 from hilbench.nodes.launcher import ROLES, make_node, node_stats, resolve_interface
 from hilbench.scenario import load_scenario
 
@@ -54,11 +54,14 @@ def node(
     bus is open.
     """
     if role not in ROLES:
-        raise typer.BadParameter(f"expected one of {', '.join(ROLES)}, got {role!r}")
+        raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
     scn = load_scenario(scenario)
     iface = resolve_interface(interface, channel, err_console.print)
     if iface == "virtual":
-        raise typer.BadParameter("the virtual bus is in-process: use `hilbench run` for it")
+        raise ConfigError(
+            "--interface: the virtual bus is in-process; use `hilbench run` for it, or "
+            "socketcan / udp-netns for a node of its own"
+        )
     out.mkdir(parents=True, exist_ok=True)
     bus = open_bus(iface, channel)
     go = threading.Event()

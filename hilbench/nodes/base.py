@@ -5,49 +5,73 @@ Each bench node (VCU, gateway, SBW + plant) is a thin wrapper of its pure core
 
 Lockstep (virtual time) protocol, one period k (DESIGN.md "Two clocks, one protocol"):
 
-1. plant: five VEH_* frames for t_k, then CLK_Tick(k, SAMPLE);
+1. plant: six VEH_* frames for t_k, then CLK_Tick(k, SAMPLE);
 2. VCU: computes, sends VCU_TargetAngle, then CLK_Ack_VCU(k);
-3. gateway: on each VCU_TargetAngle draws the delay and sends GW_Diag; on CLK_Ack_VCU(k)
+3. gateway: on CLK_Ack_VCU(k) sends the GW_Diag frames of the command (delay, faults), then
    forwards (as SBW_TargetAngle) every frame whose release time is before t_k+1, in release
    order, then CLK_Ack_GW(k);
 4. plant: on CLK_Ack_GW(k) latches at every SBW cycle start in [t_k, t_k+1), sends the status
-   frames of each latch, integrates to t_k+1.
+   frames of each latch (and SBW_Fault when its counts changed), integrates to t_k+1.
 
 Each node acts only on the frame that hands it the turn, so a bus that delivers frames in one
 total order makes the log deterministic.  Heartbeats go out inside the node's own turn (every
 ``HEARTBEAT_EVERY`` periods), never on a wall-clock timer, for the same reason.  Start-up is out
 of band (a node reports ``ready`` to its launcher after its bus is open; the plant starts the
 run when told), so nothing nondeterministic reaches the bus.
+
+A turn frame (CLK_Tick, CLK_Ack_*) counts only with a good CRC, a plausible alive counter
+and the expected tick index and phase (:meth:`Node.wait_for`): a stray or forged frame cannot
+advance the clock.  SIGTERM (in a node process) sets the node's stop event: the node leaves
+its loop at the next frame or within 0.2 s, and its ``finally`` blocks still run.
 """
 
 from __future__ import annotations
 
 import contextlib
+import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from types import FrameType
 
 import can
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.messages import BusMessage, Heartbeat, NodeId, NodeState
-from hilbench.errors import NodeError
+from hilbench.bus.convert import StreamGuards
+from hilbench.bus.e2e import E2EVerdict
+from hilbench.bus.messages import (
+    BusMessage,
+    ClockAck,
+    ClockTick,
+    Heartbeat,
+    NodeId,
+    NodeState,
+    TickPhase,
+)
+from hilbench.errors import HilbenchError, NodeError
 from hilbench.scenario.model import Scenario
 
-__all__ = ["HEARTBEAT_EVERY", "Node", "NodeStats", "Received"]
+__all__ = ["HEARTBEAT_EVERY", "Node", "NodeStats", "Received", "clock_frame", "stop_on_sigterm"]
 
 HEARTBEAT_EVERY = 25  # periods between heartbeats (0.5 s at Ts = 20 ms)
 
 
 @dataclass(slots=True)
 class NodeStats:
-    """What a node counts about itself (reported at shutdown, checked against bus.log)."""
+    """What a node counts about itself (reported at shutdown, checked against bus.log).
+
+    ``foreign``: frames that are not ours (unknown ID, or one of our IDs with the wrong
+    length: ``malformed`` counts those); ``crc_errors`` / ``counter_errors``: frames of ours
+    the node refused for a bad CRC / an implausible counter.
+    """
 
     sent: int = 0
     received: int = 0
     foreign: int = 0
+    malformed: int = 0
     crc_errors: int = 0
+    counter_errors: int = 0
     deadline_misses: int = 0
     by_name: dict[str, int] = field(default_factory=dict)
 
@@ -56,6 +80,41 @@ class NodeStats:
 class Received:
     frame: can.Message
     msg: BusMessage | None
+
+
+def clock_frame(
+    msg: BusMessage,
+    kind: type[ClockTick] | type[ClockAck],
+    *,
+    tick: int | None,
+    phases: tuple[TickPhase, ...],
+    node: NodeId | None = None,
+) -> bool:
+    """True if ``msg`` is the turn frame expected: its kind, sender, tick index, phase."""
+    if not isinstance(msg, kind):
+        return False
+    if node is not None and (not isinstance(msg, ClockAck) or msg.node != node):
+        return False
+    if tick is not None and msg.tick != tick % (1 << 32):
+        return False
+    return msg.phase in phases
+
+
+@contextlib.contextmanager
+def stop_on_sigterm(stop: threading.Event) -> Iterator[None]:
+    """SIGTERM sets ``stop`` while the block runs (only in the main thread of a process)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(_signum: int, _frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class Node:
@@ -84,6 +143,7 @@ class Node:
         self.stop_event = stop if stop is not None else threading.Event()
         self.on_ready = on_ready
         self.stats = NodeStats()
+        self.clock_guards = StreamGuards()
         self._hb_alive = 0
         self.state = NodeState.INIT
         if self.interest is not None:
@@ -112,19 +172,29 @@ class Node:
         self.stats.received += 1
         try:
             msg = self.codec.decode(frame)
-        except Exception:
+        except (HilbenchError, ValueError):
             msg = None
+            self.stats.malformed += 1
         if msg is None:
             self.stats.foreign += 1
         return Received(frame, msg)
 
+    def count_refusal(self, crc_ok: bool) -> None:
+        """Count one refused frame of ours (bad CRC, else bad counter)."""
+        if crc_ok:
+            self.stats.counter_errors += 1
+        else:
+            self.stats.crc_errors += 1
+
     def wait_for(
         self, accept: Callable[[BusMessage], bool], handle: Callable[[Received], None], what: str
     ) -> BusMessage:
-        """Process frames with ``handle`` until one satisfies ``accept``; return it.
+        """Process frames with ``handle`` until a clock frame satisfies ``accept``; return it.
 
-        Raises NodeError naming ``what`` after ``timeout_s`` without progress, or when the run
-        is stopped.
+        A CLK_* frame is only a candidate when its CRC is good and its alive counter
+        plausible (its stream's guard); accepting it moves the guard.  Other frames go to
+        ``handle``.  Raises NodeError naming ``what`` after ``timeout_s`` without progress,
+        or when the run is stopped.
         """
         deadline = time.monotonic() + self.timeout_s
         while True:
@@ -136,8 +206,15 @@ class Node:
             rx = self.recv(min(left, 0.2))
             if rx is None or rx.msg is None:
                 continue
-            if accept(rx.msg):
-                return rx.msg
+            msg = rx.msg
+            if isinstance(msg, ClockTick | ClockAck):
+                verdict = self.clock_guards.check(msg)
+                if verdict.accepted and accept(msg):
+                    self.clock_guards.update(msg, verdict)
+                    return msg
+                if not verdict.accepted:
+                    self.count_refusal(verdict is not E2EVerdict.BAD_CRC)
+                    continue
             handle(rx)
 
     def heartbeat(self, state: NodeState | None = None) -> None:
@@ -158,14 +235,15 @@ class Node:
 
     # -- the run ---------------------------------------------------------------------------
     def run(self) -> None:
-        """Run the scenario's clock mode until the plant's STOP (or an error)."""
-        try:
-            if self.scn.clock.mode == "lockstep":
-                self.run_lockstep()
-            else:
-                self.run_realtime()
-        finally:
-            self.finish()
+        """Run the scenario's clock mode until the plant's STOP (or an error, or a stop)."""
+        with stop_on_sigterm(self.stop_event):
+            try:
+                if self.scn.clock.mode == "lockstep":
+                    self.run_lockstep()
+                else:
+                    self.run_realtime()
+            finally:
+                self.finish()
 
     def run_lockstep(self) -> None:
         raise NotImplementedError

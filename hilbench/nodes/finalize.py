@@ -1,7 +1,9 @@
 """The run directory of a bench run: trace.csv and metrics.json decoded from bus.log.
 
 The metrics of a bench run come from its log (and the VCU's ``vcu.csv`` for what is not on the
-bus: horizon, solver time), through the same ``RunRecorder`` as ``hilbench sim``.
+bus: horizon, solver time), through the same ``RunRecorder`` as ``hilbench sim``.  A run that
+failed or was interrupted is decoded as far as its log goes: metrics.json then says
+``"complete": false`` and gives the reason in ``"failure"``.
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from hilbench.bus.codec import Codec
 from hilbench.metrics import write_metrics_json
 from hilbench.replay.decode import LogDecoder, read_vcu_csv
 from hilbench.scenario import Scenario
-from hilbench.sim.record import ControllerInfo, RunRecorder
+from hilbench.sim.record import ControllerInfo, RunRecorder, faults_block
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 
@@ -26,6 +29,12 @@ def _infos(path: Path) -> Iterator[tuple[int, ControllerInfo]]:
         yield from read_vcu_csv(path)
 
 
+def _int_or_none(stats: dict[str, Any] | None, key: str) -> int | None:
+    if stats is None or key not in stats:
+        return None
+    return int(stats[key])
+
+
 def decode_run(
     log: Path,
     scn: Scenario,
@@ -33,11 +42,13 @@ def decode_run(
     out_dir: Path | None,
     vcu_csv: Path | None = None,
     include_timing: bool = True,
+    codec: Codec | None = None,
+    vcu_stats: dict[str, Any] | None = None,
 ) -> tuple[dict[str, object], LogDecoder]:
     """Metrics (and trace.csv into ``out_dir``) of the run recorded in ``log``."""
     params = VehicleParams.from_config(scn.vehicle)
     track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
-    dec = LogDecoder(scn.ts_s)
+    dec = LogDecoder(scn.ts_s, codec=codec)
     infos = _infos(vcu_csv) if vcu_csv is not None else iter(())
     nxt = next(infos, None)
     trace = None if out_dir is None else out_dir / "trace.csv"
@@ -57,12 +68,22 @@ def decode_run(
         "frames": st.frames,
         "foreign_frames": st.foreign,
         "crc_errors": st.crc_errors,
+        "counter_errors": st.counter_errors,
+        "truncated_lines": st.truncated_lines,
         "frames_by_name": dict(sorted(st.by_name.items())),
     }
     result["tau_recovery"] = {
         "commands": len(common),
         "max_abs_error_s": max(errs) if errs else None,
     }
+    result["faults"] = faults_block(
+        injected=st.injected,
+        rejected_crc=st.rejected_crc,
+        rejected_counter=st.rejected_counter,
+        safe_reactions=st.safe_reactions,
+        command_fallbacks=_int_or_none(vcu_stats, "command_fallbacks"),
+        state_holds=_int_or_none(vcu_stats, "state_holds"),
+    )
     return result, dec
 
 
@@ -73,15 +94,26 @@ def finalize_run(
     node_stats: dict[str, dict[str, Any]],
     interface: str,
     include_timing: bool = True,
+    codec: Codec | None = None,
+    failure: str | None = None,
 ) -> dict[str, object]:
-    """Decode ``out_dir/bus.log`` into trace.csv and metrics.json; return the metrics."""
+    """Decode ``out_dir/bus.log`` into trace.csv and metrics.json; return the metrics.
+
+    ``failure`` (None for a run that ended with the plant's STOP) marks the metrics as
+    partial: ``"complete": false`` and the reason.
+    """
     result, _ = decode_run(
         out_dir / "bus.log",
         scn,
         out_dir=out_dir,
         vcu_csv=out_dir / "vcu.csv",
         include_timing=include_timing,
+        codec=codec,
+        vcu_stats=node_stats.get("vcu"),
     )
+    result["complete"] = failure is None
+    if failure is not None:
+        result["failure"] = failure
     bus = result["bus"]
     assert isinstance(bus, dict)
     bus["interface"] = interface

@@ -1,32 +1,50 @@
-"""The gateway node: delays VCU_TargetAngle frames and forwards them unchanged."""
+"""The gateway node: delays VCU_TargetAngle frames, injects faults, forwards them.
+
+The delay, the faults and the release order all come from the pure ``GatewayCore`` (so the
+in-process simulation does exactly the same); this node only moves bytes.  A forwarded frame
+is the VCU's payload under the SBW_TargetAngle ID (``Codec.forward``), with the core's bit
+flips applied when it corrupts that copy.  Per command the gateway sends GW_Diag frames: one
+with FaultCode NONE, or one per injected fault (all carrying the applied delay).  In lockstep
+they go out in the gateway's turn (after CLK_Ack_VCU), never in reaction to the command frame
+itself, so their place in the log is deterministic.
+"""
 
 from __future__ import annotations
 
-import heapq
 import time
 from pathlib import Path
 from typing import Any
 
 import can
 
-from hilbench.bus.convert import message_to_command
+from hilbench.bus.convert import StreamGuards, message_to_command
 from hilbench.bus.messages import (
+    BusMessage,
     ClockAck,
     ClockTick,
     GwDiag,
+    GwFault,
     NodeId,
     NodeState,
     TickPhase,
     VcuTargetAngle,
 )
-from hilbench.delay.clock import TIME_TOL_S
 from hilbench.errors import NodeError
+from hilbench.faults.corrupt import apply_flips
 from hilbench.metrics.sketch import QuantileSketch
-from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received
+from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
+from hilbench.sim.cores import Forward, GatewayDecision
 from hilbench.sim.runner import build_gateway
 
-__all__ = ["GatewayNode"]
+__all__ = ["GatewayNode", "diag_messages"]
+
+
+def diag_messages(decision: GatewayDecision) -> list[GwDiag]:
+    """The GW_Diag frames of one command: FaultCode NONE, or one per injected fault."""
+    seq, delay = decision.cmd.seq, decision.delay_s
+    faults = decision.faults or (GwFault.NONE,)
+    return [GwDiag(seq=seq, delay_s=delay, fault=f) for f in faults]
 
 
 class GatewayNode(Node):
@@ -37,88 +55,113 @@ class GatewayNode(Node):
         self, scenario: Scenario, bus: can.BusABC, *, base_dir: Path | None = None, **kw: Any
     ) -> None:
         super().__init__(scenario, bus, **kw)
-        self.core = build_gateway(scenario, base_dir=base_dir)
-        self._queue: list[tuple[float, int, can.Message]] = []
-        self._order = 0
+        self.core = build_gateway(scenario, base_dir=base_dir, codec=self.codec)
+        self.commands = StreamGuards()
+        self._frames: dict[int, can.Message] = {}
+        self._diag: list[GwDiag] = []
         self._seq_ref = 0
         self._t_ref = 0.0
+        self._realtime = False
         self.release_error = QuantileSketch()
         """Realtime: actual minus intended release time, wall seconds (>= 0 mostly)."""
+
+    @property
+    def injected(self) -> dict[str, int]:
+        return self.core.injected
 
     def handle(self, rx: Received) -> None:
         msg = rx.msg
         if not isinstance(msg, VcuTargetAngle):
             return
+        verdict = self.commands.check(msg)
+        self.commands.update(msg, verdict)
+        if not verdict.accepted:
+            self.count_refusal(msg.e2e is None or msg.e2e.crc_ok)
+            return
         cmd = message_to_command(msg, seq_reference=self._seq_ref, time_reference_s=self._t_ref)
         self._seq_ref, self._t_ref = cmd.seq, cmd.sent_s
-        release, drawn = self.core.on_command(cmd)
-        self.send(GwDiag(seq=cmd.seq, delay_s=drawn))
-        heapq.heappush(self._queue, (release, self._order, rx.frame))
-        self._order += 1
+        decision = self.core.decide(cmd)
+        for fwd in decision.forwards:
+            self._frames[fwd.order] = rx.frame
+        if self._realtime:
+            for d in diag_messages(decision):
+                self.send(d)
+        else:
+            self._diag.extend(diag_messages(decision))
 
-    def _release_before(self, t: float) -> None:
-        while self._queue and self._queue[0][0] < t - TIME_TOL_S:
-            _, _, frame = heapq.heappop(self._queue)
-            self.send_frame(self.codec.forward(frame), name="SBW_TargetAngle")
+    def _forward(self, fwd: Forward) -> None:
+        out = self.codec.forward(self._frames.pop(fwd.order))
+        if fwd.plan.flips:
+            out.data = bytearray(apply_flips(bytes(out.data), fwd.plan.flips))
+        self.send_frame(out, name="SBW_TargetAngle")
 
     def run_lockstep(self) -> None:
         ts = self.scn.ts_s
         self.ready()
 
-        def vcu_start(m: object) -> bool:
-            return isinstance(m, ClockAck) and m.node == NodeId.VCU and m.phase == TickPhase.START
+        def vcu_start(m: BusMessage) -> bool:
+            return clock_frame(m, ClockAck, tick=0, phases=(TickPhase.START,), node=NodeId.VCU)
 
-        start = self.wait_for(vcu_start, self.handle, "the VCU's START acknowledgement")
-        assert isinstance(start, ClockAck)
-        self.send(ClockAck(node=NodeId.GW, tick=start.tick, phase=TickPhase.START))
+        self.wait_for(vcu_start, self.handle, "the VCU's START acknowledgement")
+        self.send(ClockAck(node=NodeId.GW, tick=0, phase=TickPhase.START))
         self.state = NodeState.RUNNING
         k = 0
-
-        def turn(m: object) -> bool:
-            return (isinstance(m, ClockAck) and m.node == NodeId.VCU) or (
-                isinstance(m, ClockTick) and m.phase == TickPhase.STOP
-            )
-
         while True:
-            msg = self.wait_for(turn, self.handle, "CLK_Ack from the VCU")
+
+            def turn(m: BusMessage, k: int = k) -> bool:
+                return clock_frame(
+                    m, ClockAck, tick=k, phases=(TickPhase.SAMPLE,), node=NodeId.VCU
+                ) or clock_frame(m, ClockTick, tick=k, phases=(TickPhase.STOP,))
+
+            msg = self.wait_for(turn, self.handle, f"CLK_Ack {k} from the VCU")
             if isinstance(msg, ClockTick):
                 return
-            assert isinstance(msg, ClockAck)
-            self._release_before((k + 1) * ts)
+            for d in self._diag:
+                self.send(d)
+            self._diag.clear()
+            for fwd in self.core.release_before((k + 1) * ts):
+                self._forward(fwd)
             if k % HEARTBEAT_EVERY == 0:
                 self.heartbeat()
-            self.send(ClockAck(node=NodeId.GW, tick=msg.tick))
+            self.send(ClockAck(node=NodeId.GW, tick=k))
             k += 1
 
     def run_realtime(self) -> None:
+        self._realtime = True
         self.ready()
 
-        def started(m: object) -> bool:
-            return isinstance(m, ClockTick) and m.phase == TickPhase.START
+        def started(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
+
+        def stopped(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
 
         self.wait_for(started, self.handle, "START from the plant")
         t0 = time.time()
         dil = self.scn.clock.dilation
         self.state = NodeState.RUNNING
         last_hb = t0
-        last_rx = time.monotonic()
+        last_cmd = time.monotonic()
         while not self.stop_event.is_set():
             now = time.time()
-            due = t0 + self._queue[0][0] * dil if self._queue else now + 0.05
+            nxt = self.core.next_release()
+            due = t0 + nxt * dil if nxt is not None else now + 0.05
             if due <= now:
-                release, _, frame = heapq.heappop(self._queue)
-                self.send_frame(self.codec.forward(frame), name="SBW_TargetAngle")
-                self.release_error.add(max(time.time() - (t0 + release * dil), 0.0))
+                fwd = self.core.pop_due()
+                self._forward(fwd)
+                self.release_error.add(max(time.time() - (t0 + fwd.release_s * dil), 0.0))
                 continue
             rx = self.recv(min(due - now, 0.05))
-            if rx is None:
-                if time.monotonic() - last_rx > self.timeout_s:
-                    raise NodeError(f"GW: no frame within {self.timeout_s:g} s")
-                continue
-            last_rx = time.monotonic()
-            if isinstance(rx.msg, ClockTick) and rx.msg.phase == TickPhase.STOP:
-                return
-            self.handle(rx)
+            if rx is not None and rx.msg is not None:
+                msg = rx.msg
+                if isinstance(msg, ClockTick | ClockAck):
+                    if self.clock_guards.check(msg).accepted and stopped(msg):
+                        return
+                elif isinstance(msg, VcuTargetAngle):
+                    last_cmd = time.monotonic()
+                    self.handle(rx)
+            if time.monotonic() - last_cmd > self.timeout_s:
+                raise NodeError(f"GW: no command from the VCU within {self.timeout_s:g} s")
             if now - last_hb > 0.5:
                 last_hb = now
                 self.heartbeat()

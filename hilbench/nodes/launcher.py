@@ -1,42 +1,71 @@
 """``hilbench run``: start the three nodes and the recorder, run, stop, write the run directory.
 
 On ``virtual`` the nodes are threads of this process (python-can's virtual bus is in-process);
-on ``socketcan`` and ``udp-netns`` each node is its own process (``hilbench node ROLE``), inside
-a private network namespace for ``udp-netns``.  Start-up is out of band (each node prints
+on ``socketcan`` and ``udp-netns`` each node is its own process (``python -m
+hilbench.nodes.process ROLE``, the light twin of ``hilbench node``), inside a private network
+namespace for ``udp-netns``.  Start-up is out of band (each node prints
 ``READY`` once its bus is open; the plant starts on ``GO``), so the log holds only the run.
+
+Everything a run needs is checked before the run directory is made (interface, DBC, delay
+trace, controller): bad input leaves nothing behind.  Failures during a run (docs/faults.md):
+
+* a node process that dies (exit code, signal) or stops (SIGSTOP: state ``T`` for
+  ``hang_s``) is named; a node thread that raises is named;
+* Ctrl-C (KeyboardInterrupt in the launcher) stops the run;
+* either way the rest is shut down in order -- VCU and gateway, then the plant, then the
+  recorder, which drains the bus last -- each within 2 s (SIGTERM, then SIGKILL), the log is
+  decoded as far as it goes and metrics.json says ``"complete": false``; then the error (or
+  the KeyboardInterrupt) is raised.
 """
 
 from __future__ import annotations
 
 import itertools
-import json
 import os
-import selectors
-import subprocess
-import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import ExitStack, contextmanager
+from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
-from hilbench.bus.factory import detect_default_interface, open_bus
-from hilbench.bus.netns import netns_exec_prefix, private_netns
-from hilbench.errors import ConfigError, NodeError
+from hilbench.bus.codec import Codec
+from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
+from hilbench.bus.netns import netns_available
+from hilbench.errors import BusError, ConfigError, NodeError
 from hilbench.nodes.base import Node
+from hilbench.nodes.context import (
+    ROLES,
+    STOP_GRACE_S,
+    STOP_ORDER,
+    BenchContext,
+    Outcome,
+    Progress,
+    Sidecar,
+)
 from hilbench.nodes.finalize import finalize_run
 from hilbench.nodes.gateway import GatewayNode
 from hilbench.nodes.plant import PlantNode
+from hilbench.nodes.procs import describe_exit, process_state, run_processes
 from hilbench.nodes.recorder import Recorder
 from hilbench.nodes.vcu import VcuNode
 from hilbench.scenario import Scenario, dump_scenario
+from hilbench.sim.runner import build_bench, build_codec
 
-__all__ = ["ROLES", "BenchResult", "make_node", "resolve_interface", "run_bench"]
+__all__ = [
+    "ROLES",
+    "BenchContext",
+    "BenchResult",
+    "Sidecar",
+    "describe_exit",
+    "make_node",
+    "node_stats",
+    "process_state",
+    "resolve_interface",
+    "run_bench",
+]
 
-ROLES = ("recorder", "vcu", "gateway", "plant")
-Progress = Callable[[int, int], None]
 _RUN_IDS = itertools.count()
 
 
@@ -73,37 +102,67 @@ def make_node(
     channel_name: str,
     **kw: Any,
 ) -> Node:
-    """The node object of ``role`` on an open ``bus``."""
+    """The node object of ``role`` on an open ``bus`` (codec on the scenario's DBC)."""
+    if role not in ROLES:
+        raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
+    kw.setdefault("codec", build_codec(scn, base_dir=base_dir))
     if role == "vcu":
         return VcuNode(scn, bus, out_dir=out_dir, **kw)
     if role == "gateway":
         return GatewayNode(scn, bus, base_dir=base_dir, **kw)
     if role == "plant":
-        return PlantNode(scn, bus, **kw)
-    if role == "recorder":
-        return Recorder(scn, bus, path=out_dir / "bus.log", channel_name=channel_name, **kw)
-    raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
+        return PlantNode(scn, bus, base_dir=base_dir, **kw)
+    return Recorder(scn, bus, path=out_dir / "bus.log", channel_name=channel_name, **kw)
 
 
 def node_stats(node: Node) -> dict[str, Any]:
+    """What ``node`` reports about itself (node-ROLE.json; compared with bus.log)."""
     s = node.stats
     out: dict[str, Any] = {
         "sent": s.sent,
         "received": s.received,
         "foreign": s.foreign,
+        "malformed": s.malformed,
+        "crc_errors": s.crc_errors,
+        "counter_errors": s.counter_errors,
         "deadline_misses": s.deadline_misses,
         "sent_by_name": s.by_name,
     }
-    if isinstance(node, GatewayNode) and node.release_error.count:
-        out["release_error_ms"] = {
-            "p50": 1e3 * (node.release_error.quantile(0.5) or 0.0),
-            "p99": 1e3 * (node.release_error.quantile(0.99) or 0.0),
-            "max": 1e3 * (node.release_error.max or 0.0),
-        }
+    if isinstance(node, VcuNode):
+        out["state_holds"] = node.state_holds
+        out["command_fallbacks"] = node.command_fallbacks
+        out["state_frames_rejected"] = node.states.rejected
+    if isinstance(node, GatewayNode):
+        out["injected"] = node.injected
+        if node.release_error.count:
+            out["release_error_ms"] = {
+                "p50": 1e3 * (node.release_error.quantile(0.5) or 0.0),
+                "p99": 1e3 * (node.release_error.quantile(0.99) or 0.0),
+                "max": 1e3 * (node.release_error.max or 0.0),
+            }
     if isinstance(node, PlantNode):
+        crc, counter, safe, _ = node.core.fault_state()
         out["periods"] = node.periods
         out["run_wall_s"] = node.run_wall_s
+        out["rejected_crc"] = crc
+        out["rejected_counter"] = counter
+        out["safe_reactions"] = safe
     return out
+
+
+def _preflight(scn: Scenario, iface: str, channel: str, base_dir: Path | None) -> Codec:
+    """Check everything a run needs before anything is written; the run's codec."""
+    if iface not in INTERFACES:
+        raise ConfigError(f"bus.interface: expected auto, {', '.join(INTERFACES)}, got {iface!r}")
+    codec = build_codec(scn, base_dir=base_dir)
+    build_bench(scn, base_dir=base_dir, codec=codec)
+    if iface == "socketcan":
+        open_bus("socketcan", channel).shutdown()
+    elif iface == "udp-netns":
+        ok, why = netns_available()
+        if not ok:
+            raise BusError(f"interface udp-netns unavailable: {why}")
+    return codec
 
 
 def run_bench(
@@ -117,25 +176,57 @@ def run_bench(
     announce: Callable[[str], None] | None = None,
     ready_timeout_s: float = 30.0,
     include_timing: bool = True,
+    sidecar: Sidecar | None = None,
+    hang_s: float = 1.0,
 ) -> BenchResult:
-    """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...)."""
+    """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...).
+
+    ``sidecar`` (tests, tools) is entered once every node is up and before the run starts,
+    and left when it ends.  Raises ConfigError/BusError before writing anything for bad
+    input, NodeError (after writing partial metrics) when a node fails, KeyboardInterrupt
+    (likewise) on Ctrl-C.
+    """
     t_start = time.monotonic()
     iface = resolve_interface(interface, channel, announce)
+    codec = _preflight(scn, iface, channel, base_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
+    outcome = Outcome()
     if iface == "virtual":
         chan = f"hilbench-{os.getpid()}-{next(_RUN_IDS)}"
-        stats = _run_threads(scn, out_dir, base_dir, chan, progress, ready_timeout_s)
-    elif iface in ("socketcan", "udp-netns"):
-        chan = channel
-        stats = _run_processes(scn, out_dir, base_dir, iface, channel, progress, ready_timeout_s)
-    else:
-        raise ConfigError(
-            f"bus.interface: expected auto, virtual, socketcan or udp-netns, got {iface!r}"
+        stats = _run_threads(
+            scn, out_dir, base_dir, chan, progress, ready_timeout_s, sidecar, outcome
         )
-    metrics = finalize_run(
-        out_dir, scn, node_stats=stats, interface=iface, include_timing=include_timing
-    )
+    else:
+        chan = channel
+        stats = run_processes(
+            out_dir,
+            base_dir,
+            iface,
+            channel,
+            progress,
+            ready_timeout_s,
+            sidecar,
+            hang_s,
+            outcome,
+        )
+    failure = "interrupted (Ctrl-C)" if outcome.interrupted else outcome.failure
+    if outcome.started or (out_dir / "bus.log").exists():
+        metrics = finalize_run(
+            out_dir,
+            scn,
+            node_stats=stats,
+            interface=iface,
+            include_timing=include_timing,
+            codec=codec,
+            failure=failure,
+        )
+    else:
+        metrics = {}
+    if outcome.interrupted:
+        raise KeyboardInterrupt
+    if outcome.failure is not None:
+        raise NodeError(outcome.failure)
     return BenchResult(
         metrics=metrics,
         out_dir=out_dir,
@@ -154,11 +245,15 @@ def _run_threads(
     chan: str,
     progress: Progress | None,
     ready_timeout_s: float,
+    sidecar: Sidecar | None,
+    outcome: Outcome,
 ) -> dict[str, dict[str, Any]]:
-    stop, go = threading.Event(), threading.Event()
+    go = threading.Event()
+    stops = {r: threading.Event() for r in ROLES}
     ready = {r: threading.Event() for r in ROLES}
     nodes: dict[str, Node] = {}
     errors: dict[str, BaseException] = {}
+    failed = threading.Event()
     with ExitStack() as stack:
         for role in ROLES:
             bus = open_bus("virtual", chan)
@@ -175,7 +270,7 @@ def _run_threads(
                 out_dir=out_dir,
                 base_dir=base_dir,
                 channel_name="vcan0",
-                stop=stop,
+                stop=stops[role],
                 on_ready=ready[role].set,
                 **extra,
             )
@@ -183,9 +278,9 @@ def _run_threads(
         def target(role: str) -> None:
             try:
                 nodes[role].run()
-            except BaseException as exc:
-                errors[role] = exc
-                stop.set()
+            except Exception as exc:
+                errors.setdefault(role, exc)
+                failed.set()
 
         threads = {
             r: threading.Thread(target=target, args=(r,), name=f"hilbench-{r}", daemon=True)
@@ -193,160 +288,50 @@ def _run_threads(
         }
         for t in threads.values():
             t.start()
-        deadline = time.monotonic() + ready_timeout_s
-        for role in ROLES:
-            if not ready[role].wait(max(0.0, deadline - time.monotonic())):
-                stop.set()
-                raise NodeError(
-                    f"{role} did not come up on virtual bus {chan} within {ready_timeout_s:g} s"
-                )
-        go.set()
-        threads["plant"].join()
-        for role in ROLES:
-            threads[role].join(timeout=10.0)
-            if threads[role].is_alive():
-                stop.set()
-                threads[role].join(timeout=5.0)
+        try:
+            deadline = time.monotonic() + ready_timeout_s
+            for role in ROLES:
+                if not ready[role].wait(max(0.0, deadline - time.monotonic())):
+                    outcome.fail(
+                        f"{role} did not come up on virtual bus {chan} within {ready_timeout_s:g} s"
+                    )
+                    break
+            else:
+                with ExitStack() as side:
+                    if sidecar is not None:
+                        side.enter_context(sidecar(BenchContext("virtual", chan, (), out_dir)))
+                    outcome.started = True
+                    go.set()
+                    while threads["plant"].is_alive() and not failed.is_set():
+                        threads["plant"].join(0.1)
+        except KeyboardInterrupt:
+            outcome.interrupted = True
         if errors:
             role, exc = next(iter(errors.items()))
-            raise NodeError(f"{role} failed: {exc}") from exc
+            outcome.fail(f"{role} failed: {exc}")
+        _stop_threads(threads, stops, outcome)
+        for role, exc in errors.items():
+            outcome.fail(f"{role} failed: {exc}")
     return {r: node_stats(n) for r, n in nodes.items()}
 
 
-# -- processes (socketcan, udp-netns) ------------------------------------------------------
-@contextmanager
-def _prefix(iface: str) -> Iterator[list[str]]:
-    if iface == "udp-netns":
-        with private_netns() as ns:
-            yield netns_exec_prefix(ns)
-    else:
-        yield []
-
-
-def _run_processes(
-    scn: Scenario,
-    out_dir: Path,
-    base_dir: Path | None,
-    iface: str,
-    channel: str,
-    progress: Progress | None,
-    ready_timeout_s: float,
-) -> dict[str, dict[str, Any]]:
-    scenario_file = out_dir / "scenario.yaml"
-    procs: dict[str, subprocess.Popen[str]] = {}
-    logs: dict[str, IO[str]] = {}
-    with _prefix(iface) as prefix, ExitStack() as stack:
-        for role in ROLES:
-            cmd = [
-                *prefix,
-                sys.executable,
-                "-m",
-                "hilbench",
-                "node",
-                role,
-                str(scenario_file),
-                "--interface",
-                iface,
-                "--channel",
-                channel,
-                "--out",
-                str(out_dir),
-                "--launched",
-            ]
-            if base_dir is not None:
-                cmd += ["--base-dir", str(base_dir)]
-            logs[role] = stack.enter_context((out_dir / f"node-{role}.stderr").open("w"))
-            procs[role] = subprocess.Popen(
-                cmd,
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=logs[role],
-                text=True,
-                bufsize=1,
-            )
-            stack.callback(_reap, procs[role])
-        sel = selectors.DefaultSelector()
-        for role, p in procs.items():
-            assert p.stdout is not None
-            sel.register(p.stdout, selectors.EVENT_READ, role)
-        pending = set(ROLES)
-        deadline = time.monotonic() + ready_timeout_s
-        while pending:
-            left = deadline - time.monotonic()
-            dead = [r for r in pending if procs[r].poll() is not None]
-            if dead or left <= 0:
-                who = dead[0] if dead else sorted(pending)[0]
-                raise NodeError(
-                    f"{who} did not come up on {iface} {channel} "
-                    f"within {ready_timeout_s:g} s{_tail(out_dir, who)}"
-                )
-            for key, _ in sel.select(min(left, 0.2)):
-                line = key.fileobj.readline()  # type: ignore[union-attr]
-                if line.startswith("READY"):
-                    pending.discard(key.data)
-        plant = procs["plant"]
-        assert plant.stdin is not None
-        plant.stdin.write("GO\n")
-        plant.stdin.flush()
-        _monitor(procs, sel, out_dir, progress)
-    stats: dict[str, dict[str, Any]] = {}
-    for role in ROLES:
-        f = out_dir / f"node-{role}.json"
-        if f.exists():
-            stats[role] = json.loads(f.read_text(encoding="utf-8"))
-    return stats
-
-
-def _monitor(
-    procs: dict[str, subprocess.Popen[str]],
-    sel: selectors.BaseSelector,
-    out_dir: Path,
-    progress: Progress | None,
+def _stop_threads(
+    threads: dict[str, threading.Thread], stops: dict[str, threading.Event], outcome: Outcome
 ) -> None:
-    """Follow the run; a node that dies stops the others within about a second."""
-    while True:
-        for key, _ in sel.select(0.2):
-            line = key.fileobj.readline()  # type: ignore[union-attr]
-            if line.startswith("PROGRESS") and progress is not None:
-                _, k, n = line.split()
-                progress(int(k), int(n))
-        codes = {r: p.poll() for r, p in procs.items()}
-        failed = [r for r, c in codes.items() if c not in (None, 0)]
-        if failed:
-            for p in procs.values():
-                if p.poll() is None:
-                    p.terminate()
-            role = failed[0]
-            raise NodeError(f"{role} died (exit {codes[role]}){_tail(out_dir, role)}")
-        if codes["plant"] == 0:
-            end = time.monotonic() + 10.0
-            while time.monotonic() < end and any(p.poll() is None for p in procs.values()):
-                time.sleep(0.05)
-            late = [r for r, p in procs.items() if p.poll() is None]
-            if late:
-                raise NodeError(f"{', '.join(late)} did not stop after the plant's STOP")
-            bad = [r for r, p in procs.items() if p.returncode != 0]
-            if bad:
-                raise NodeError(
-                    f"{bad[0]} failed (exit {procs[bad[0]].returncode}){_tail(out_dir, bad[0])}"
-                )
-            return
+    """Stop the node threads group by group (:data:`STOP_ORDER`).
 
-
-def _reap(p: subprocess.Popen[str]) -> None:
-    if p.poll() is None:
-        p.terminate()
-        try:
-            p.wait(2.0)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
-def _tail(out_dir: Path, role: str) -> str:
-    f = out_dir / f"node-{role}.stderr"
-    try:
-        lines = [ln for ln in f.read_text(encoding="utf-8").splitlines() if ln.strip()]
-    except OSError:
-        return ""
-    return f": {lines[-1]}" if lines else ""
+    After a normal run every node ends by itself at the plant's STOP; after a failure or an
+    interrupt each group is told to stop and gets :data:`STOP_GRACE_S`.
+    """
+    abort = outcome.failure is not None or outcome.interrupted
+    for group in STOP_ORDER:
+        for role in group:
+            if abort:
+                stops[role].set()
+        for role in group:
+            threads[role].join(STOP_GRACE_S if abort else 10.0)
+            if threads[role].is_alive():
+                stops[role].set()
+                threads[role].join(STOP_GRACE_S)
+            if threads[role].is_alive():
+                outcome.fail(f"{role} did not stop within {STOP_GRACE_S:g} s")

@@ -1,33 +1,48 @@
-"""The SBW + plant node: the vehicle, the SBW mailbox, and (in lockstep) the clock master."""
+"""The SBW + plant node: the vehicle, the SBW mailbox, and (in lockstep) the clock master.
+
+Every SBW_TargetAngle goes to the core with its E2E verdict (CRC, alive counter): the core
+rejects and counts bad ones, runs the timeout and the safe reaction (docs/faults.md).  The
+latch reports carry the CrcFault/CounterFault flags of their cycle; SBW_Fault goes out after
+the latches of a turn (lockstep) or a cycle (realtime) whenever its counts changed.
+"""
 
 from __future__ import annotations
 
 import threading
 import time
+from collections import OrderedDict
+from pathlib import Path
 from typing import Any
 
 import can
 
 from hilbench.bus.convert import (
+    StreamGuards,
     arrival_to_message,
     latch_to_messages,
     message_to_command,
     state_to_messages,
 )
 from hilbench.bus.messages import (
+    BusMessage,
     ClockAck,
     ClockTick,
     GwDiag,
     NodeId,
     NodeState,
+    SafeReaction,
+    SbwFault,
     SbwTargetAngle,
     TickPhase,
 )
+from hilbench.delay.types import Command
 from hilbench.errors import NodeError
-from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received
+from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
 from hilbench.sim.cores import LatchEvent
 from hilbench.sim.runner import build_sbw, max_steps
+
+_DIAG_HISTORY = 256  # GW_Diag delays kept (by wire seq) for the arrival times of forwards
 
 __all__ = ["PlantNode"]
 
@@ -45,14 +60,17 @@ class PlantNode(Node):
         *,
         go: threading.Event | None = None,
         progress: Any = None,
+        base_dir: Path | None = None,
         **kw: Any,
     ) -> None:
         super().__init__(scenario, bus, **kw)
-        self.core, self.track, self.params = build_sbw(scenario)
+        self.core, self.track, self.params = build_sbw(scenario, base_dir=base_dir)
         self.n_max = max_steps(scenario, self.track)
         self.go = go if go is not None else threading.Event()
         self.progress = progress
-        self._diag: dict[int, float] = {}
+        self._diag: OrderedDict[int, float] = OrderedDict()
+        self.diag_guards = StreamGuards()
+        self._faults_sent = (0, 0, 0, SafeReaction.NONE)
         self._seq_ref = 0
         self._t_ref = 0.0
         self._realtime_now: Any = None
@@ -63,23 +81,48 @@ class PlantNode(Node):
     def handle(self, rx: Received) -> None:
         msg = rx.msg
         if isinstance(msg, GwDiag):
-            self._diag[msg.seq] = msg.delay_s
+            if self.diag_guards.judge(msg):
+                self._diag[msg.seq] = msg.delay_s
+                self._diag.move_to_end(msg.seq)
+                while len(self._diag) > _DIAG_HISTORY:
+                    self._diag.popitem(last=False)
         elif isinstance(msg, SbwTargetAngle):
-            cmd = message_to_command(msg, seq_reference=self._seq_ref, time_reference_s=self._t_ref)
-            self._seq_ref, self._t_ref = cmd.seq, cmd.sent_s
-            if self._realtime_now is not None:
-                arrival = self._realtime_now()
-            else:
-                # virtual time: the frame arrives at its release time, sent + drawn delay
-                arrival = cmd.sent_s + self._diag.pop(msg.seq, 0.0)
-            self.core.receive(cmd, arrival)
+            self._target(msg)
+
+    def _target(self, msg: SbwTargetAngle) -> None:
+        if msg.e2e is not None and not msg.e2e.crc_ok:
+            # nothing in a corrupted frame can be trusted; the core counts the rejection
+            self.core.receive(Command(seq=-1, value=0.0, sent_s=0.0), 0.0, crc_ok=False)
+            return
+        cmd = message_to_command(msg, seq_reference=self._seq_ref, time_reference_s=self._t_ref)
+        self._seq_ref, self._t_ref = cmd.seq, cmd.sent_s
+        if self._realtime_now is not None:
+            arrival = self._realtime_now()
+        else:
+            # virtual time: the frame arrives at its release time, sent + applied delay
+            arrival = cmd.sent_s + self._diag.get(msg.seq, 0.0)
+        self.core.receive(cmd, arrival, alive=msg.alive)
 
     def _report(self, events: list[LatchEvent]) -> None:
         for ev in events:
             for a in ev.arrivals:
                 self.send(arrival_to_message(a))
-            for m in latch_to_messages(ev.latch):
+            for m in latch_to_messages(
+                ev.latch, crc_fault=ev.crc_fault, counter_fault=ev.counter_fault
+            ):
                 self.send(m)
+        state = self.core.fault_state()
+        if state != self._faults_sent:
+            self._faults_sent = state
+            crc, counter, safe, reaction = state
+            self.send(
+                SbwFault(
+                    rejected_crc=crc,
+                    rejected_counter=counter,
+                    safe_reactions=safe,
+                    reaction=reaction,
+                )
+            )
 
     def _publish_state(self, k: int) -> None:
         for m in state_to_messages(self.core.state, k % 256):
@@ -96,17 +139,15 @@ class PlantNode(Node):
         t_run = time.monotonic()
         self.send(ClockTick(tick=0, phase=TickPhase.START))
 
-        def gw_ack(phase: TickPhase | None) -> Any:
-            def accept(m: object) -> bool:
-                return (
-                    isinstance(m, ClockAck)
-                    and m.node == NodeId.GW
-                    and (phase is None or m.phase == phase)
-                )
+        def gw_ack(tick: int, phase: TickPhase) -> Any:
+            def accept(m: BusMessage) -> bool:
+                return clock_frame(m, ClockAck, tick=tick, phases=(phase,), node=NodeId.GW)
 
             return accept
 
-        self.wait_for(gw_ack(TickPhase.START), self.handle, "the gateway's START acknowledgement")
+        self.wait_for(
+            gw_ack(0, TickPhase.START), self.handle, "the gateway's START acknowledgement"
+        )
         self.state = NodeState.RUNNING
         k = 0
         try:
@@ -115,7 +156,9 @@ class PlantNode(Node):
                     self.heartbeat()
                 self._publish_state(k)
                 self.send(ClockTick(tick=k, phase=TickPhase.SAMPLE))
-                self.wait_for(gw_ack(TickPhase.SAMPLE), self.handle, "CLK_Ack from the gateway")
+                self.wait_for(
+                    gw_ack(k, TickPhase.SAMPLE), self.handle, f"CLK_Ack {k} from the gateway"
+                )
                 self._report(self.core.advance((k + 1) * ts))
                 k += 1
                 self.periods = k

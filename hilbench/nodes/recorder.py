@@ -3,24 +3,48 @@
 In lockstep the log's timestamps are virtual (an epoch + simulated time), so two runs with one
 seed give the same bytes: the time of a frame is the latest of: the sample time of the last
 VEH_Stamp, the release time of a forwarded target angle (its send stamp + the delay its GW_Diag
-announced), the latch time of an SBW_Status.  In realtime the frames' own receive stamps are
-written.
+announced), the latch time of an SBW_Status.  Only frames that pass their E2E check move this
+clock (a corrupted forward or a stray frame is stamped with the time of the frame before it).
+In realtime the frames' own receive stamps are written.
+
+Every line is flushed as it is written, so a recorder killed mid-run leaves a log that is
+complete up to its last frame.  The recorder ends at the plant's STOP (a CLK_Tick with a good
+CRC and a plausible counter) or when stopped; then it drains what is still on its way until
+the bus has been quiet for ``DRAIN_QUIET_S`` (a realtime VCU may answer the last state after
+the STOP; the launcher stops the recorder last, after the nodes), so every frame a node sent
+is in the log.
 """
 
 from __future__ import annotations
 
+import time
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
 import can
 
+from hilbench.bus.convert import StreamGuards
 from hilbench.bus.log import CandumpLogWriter
-from hilbench.bus.messages import ClockTick, GwDiag, SbwStatus, SbwTargetAngle, TickPhase, VehStamp
+from hilbench.bus.messages import (
+    BusMessage,
+    ClockTick,
+    GwDiag,
+    SbwStatus,
+    SbwTargetAngle,
+    TickPhase,
+    VehStamp,
+)
 from hilbench.bus.wrap import unwrap_s
-from hilbench.nodes.base import Node
+from hilbench.nodes.base import Node, Received, stop_on_sigterm
 from hilbench.scenario.model import Scenario
 
 __all__ = ["Recorder"]
+
+DRAIN_QUIET_S = 0.2
+"""A stopped recorder keeps reading until its bus has been quiet this long (s)."""
+DRAIN_MAX_S = 2.0
+"""... but no longer than this (s)."""
 
 
 class Recorder(Node):
@@ -36,36 +60,66 @@ class Recorder(Node):
         super().__init__(scenario, bus, **kw)
         lockstep = scenario.clock.mode == "lockstep"
         self.writer = CandumpLogWriter(
-            path, channel_name, clock=(lambda: self._t) if lockstep else None
+            path, channel_name, clock=(lambda: self._t) if lockstep else None, flush_every=1
         )
         self._t = 0.0
-        self._diag: dict[int, float] = {}
+        self._diag: OrderedDict[int, float] = OrderedDict()
+        self.guards = StreamGuards()
         self.frames = 0
 
-    def _advance(self, msg: object) -> None:
+    def _advance(self, msg: BusMessage | None) -> None:
+        if msg is None:
+            return
+        if isinstance(msg, VehStamp | GwDiag | SbwStatus | ClockTick):
+            if not self.guards.judge(msg):
+                return
+        elif isinstance(msg, SbwTargetAngle) and msg.e2e is not None and not msg.e2e.crc_ok:
+            return
         t = self._t
         if isinstance(msg, VehStamp):
             t = unwrap_s(msg.t_s, self._t)
         elif isinstance(msg, GwDiag):
             self._diag[msg.seq] = msg.delay_s
+            self._diag.move_to_end(msg.seq)
+            while len(self._diag) > 256:
+                self._diag.popitem(last=False)
         elif isinstance(msg, SbwTargetAngle):
-            t = unwrap_s(msg.sent_s, self._t) + self._diag.pop(msg.seq, 0.0)
+            t = unwrap_s(msg.sent_s, self._t) + self._diag.get(msg.seq, 0.0)
         elif isinstance(msg, SbwStatus):
             t = unwrap_s(msg.latched_s, self._t)
         self._t = max(self._t, t)
 
+    def _write(self, rx: Received) -> None:
+        self._advance(rx.msg)
+        self.writer.on_message_received(rx.frame)
+        self.frames += 1
+
     def run(self) -> None:
+        with stop_on_sigterm(self.stop_event):
+            self._run()
+
+    def _run(self) -> None:
         self.ready()
         try:
             while not self.stop_event.is_set():
                 rx = self.recv(0.1)
                 if rx is None:
                     continue
-                self._advance(rx.msg)
-                self.writer.on_message_received(rx.frame)
-                self.frames += 1
-                if isinstance(rx.msg, ClockTick) and rx.msg.phase == TickPhase.STOP:
-                    # frames sent after STOP by slower nodes are not part of the run
-                    return
+                msg = rx.msg
+                ok = isinstance(msg, ClockTick) and self.guards.check(msg).accepted
+                self._write(rx)
+                if ok and isinstance(msg, ClockTick) and msg.phase == TickPhase.STOP:
+                    break
+            # after STOP (or a stop): what the nodes sent before they noticed is still queued
+            self._drain()
         finally:
             self.writer.stop()
+
+    def _drain(self) -> None:
+        """Log what is still on the way (the nodes stopped before the recorder)."""
+        end = time.monotonic() + DRAIN_MAX_S
+        while time.monotonic() < end:
+            rx = self.recv(DRAIN_QUIET_S)
+            if rx is None:
+                return
+            self._write(rx)

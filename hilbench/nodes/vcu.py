@@ -1,4 +1,13 @@
-"""The VCU node: vehicle state and SBW feedback in, one VCU_TargetAngle per period out."""
+"""The VCU node: vehicle state and SBW feedback in, one VCU_TargetAngle per period out.
+
+Stale or missing state (docs/faults.md): the state frames are judged by the assembler's
+guards (bad CRC, counter jump) and a complete sample must advance the sample time.  When a
+period has no fresh valid sample -- in lockstep at its CLK_Tick, in realtime a whole period
+after the sample was due -- the VCU holds: it sends its last command again under a new seq
+(counted in ``state_holds``) instead of computing from a stale state.  A command the bus
+cannot carry (NaN, out of the DBC range) is refused by the encoder (BusError); the VCU then
+sends the core's fallback (clip, or hold for NaN), counted in ``command_fallbacks``.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +20,10 @@ import can
 
 from hilbench.bus.convert import FeedbackAssembler, StateAssembler, command_to_message
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
-from hilbench.errors import NodeError
-from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received
+from hilbench.control.base import ControlOutput
+from hilbench.delay.types import Command
+from hilbench.errors import BusError, NodeError
+from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
 from hilbench.sim.runner import build_vcu
 from hilbench.sim.trace import format_value
@@ -34,6 +45,8 @@ VCU_COLUMNS = (
     "late",
 )
 
+_SAMPLE_PHASES = (TickPhase.SAMPLE, TickPhase.RELEASE, TickPhase.STOP)
+
 
 class VcuNode(Node):
     node_id = NodeId.VCU
@@ -43,6 +56,7 @@ class VcuNode(Node):
         "VEH_Position",
         "VEH_Heading",
         "VEH_Velocity",
+        "VEH_Lateral",
         "VEH_Steering",
         "SBW_Status",
         "SBW_StatusEcho",
@@ -66,6 +80,14 @@ class VcuNode(Node):
             self._csv = csv.writer(self._file, lineterminator="\n")
             self._csv.writerow(VCU_COLUMNS)
 
+    @property
+    def state_holds(self) -> int:
+        return self.core.holds
+
+    @property
+    def command_fallbacks(self) -> int:
+        return self.core.fallbacks
+
     def handle(self, rx: Received) -> None:
         msg = rx.msg
         if msg is None:
@@ -77,89 +99,122 @@ class VcuNode(Node):
             return
         self.feedback.add(msg)
 
+    def _send_command(self, cmd: Command) -> Command:
+        """Send ``cmd``; if the encoder refuses it, send the core's fallback instead."""
+        try:
+            self.send(command_to_message(cmd))
+        except BusError:
+            cmd = self.core.fallback(cmd)
+            self.send(command_to_message(cmd))
+        self.feedback.note_sent(cmd)
+        return cmd
+
+    def _log(self, k: int, cmd: Command, out: ControlOutput, t0: float) -> None:
+        if self._csv is None:
+            return
+        self._csv.writerow(
+            [
+                format_value(v)
+                for v in (
+                    k,
+                    cmd.seq,
+                    out.np,
+                    out.nc,
+                    out.delay_bound_steps,
+                    out.delay_estimate_s,
+                    out.failed,
+                )
+            ]
+            + [
+                out.status,
+                f"{out.solve_s * 1e3:.4f}",
+                f"{(time.perf_counter() - t0) * 1e3:.4f}",
+            ]
+        )
+
     def _compute(self, k: int, state: VehicleState, now_s: float | None = None) -> float:
         t0 = time.perf_counter()
         cmd, out = self.core.step(state, self.feedback.take(), now_s=now_s)
-        self.feedback.note_sent(cmd)
-        self.send(command_to_message(cmd))
-        if self._csv is not None:
-            self._csv.writerow(
-                [
-                    format_value(v)
-                    for v in (
-                        k,
-                        cmd.seq,
-                        out.np,
-                        out.nc,
-                        out.delay_bound_steps,
-                        out.delay_estimate_s,
-                        out.failed,
-                    )
-                ]
-                + [
-                    out.status,
-                    f"{out.solve_s * 1e3:.4f}",
-                    f"{(time.perf_counter() - t0) * 1e3:.4f}",
-                ]
-            )
+        cmd = self._send_command(cmd)
+        self._log(k, cmd, out, t0)
         return cmd.sent_s
 
-    def _is_tick(self, phase: TickPhase | None = None) -> Any:
-        def accept(m: BusMessage) -> bool:
-            return isinstance(m, ClockTick) and (phase is None or m.phase == phase)
-
-        return accept
+    def _hold(self, now_s: float) -> None:
+        self._send_command(self.core.hold(now_s))
 
     def run_lockstep(self) -> None:
         self.ready()
-        start = self.wait_for(self._is_tick(TickPhase.START), self.handle, "START from the plant")
-        assert isinstance(start, ClockTick)
-        self.send(ClockAck(node=NodeId.VCU, tick=start.tick, phase=TickPhase.START))
+
+        def started(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
+
+        self.wait_for(started, self.handle, "START from the plant")
+        self.send(ClockAck(node=NodeId.VCU, tick=0, phase=TickPhase.START))
         self.state = NodeState.RUNNING
         k = 0
         while True:
-            tick = self.wait_for(self._is_tick(), self.handle, "CLK_Tick from the plant")
+
+            def turn(m: BusMessage, k: int = k) -> bool:
+                return clock_frame(m, ClockTick, tick=k, phases=_SAMPLE_PHASES)
+
+            tick = self.wait_for(turn, self.handle, f"CLK_Tick {k} from the plant")
             assert isinstance(tick, ClockTick)
             if tick.phase == TickPhase.STOP:
                 return
             if tick.phase != TickPhase.SAMPLE:
                 continue
-            state = self.latest
-            if state is None or not self._new_state:
-                raise NodeError(f"VCU: tick {tick.tick} without a complete state sample")
-            self._new_state = False
-            self._compute(k, state)
+            if self.latest is not None and self._new_state:
+                self._new_state = False
+                self._compute(k, self.latest)
+            else:
+                self._hold(k * self.scn.ts_s)
             if k % HEARTBEAT_EVERY == 0:
                 self.heartbeat()
-            self.send(ClockAck(node=NodeId.VCU, tick=tick.tick))
+            self.send(ClockAck(node=NodeId.VCU, tick=k))
             k += 1
 
     def run_realtime(self) -> None:
         self.ready()
-        self.wait_for(self._is_tick(TickPhase.START), self.handle, "START from the plant")
+
+        def started(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
+
+        def stopped(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
+
+        self.wait_for(started, self.handle, "START from the plant")
         t0 = time.time()
-        dil = self.scn.clock.dilation
+        dil, ts = self.scn.clock.dilation, self.scn.ts_s
         self.state = NodeState.RUNNING
         k = 0
         last_hb = t0
+        due: float | None = None  # virtual time by which the next sample must have come
         deadline = time.monotonic() + self.timeout_s
         while not self.stop_event.is_set():
-            rx = self.recv(0.05)
-            if rx is None:
-                if time.monotonic() > deadline:
-                    raise NodeError(f"VCU: no frame from the plant within {self.timeout_s:g} s")
-                continue
-            deadline = time.monotonic() + self.timeout_s
-            if isinstance(rx.msg, ClockTick) and rx.msg.phase == TickPhase.STOP:
-                return
-            self.handle(rx)
+            rx = self.recv(0.005)
+            now = (time.time() - t0) / dil
+            if rx is not None:
+                msg = rx.msg
+                if isinstance(msg, ClockTick | ClockAck):
+                    verdict = self.clock_guards.check(msg)
+                    if verdict.accepted and stopped(msg):
+                        return
+                else:
+                    self.handle(rx)
             if self._new_state and self.latest is not None:
                 self._new_state = False
-                now = (time.time() - t0) / dil
+                deadline = time.monotonic() + self.timeout_s
                 self._compute(k, self.latest, now_s=now)
-                if (time.time() - t0) / dil > self.latest.t + self.scn.ts_s:
+                if (time.time() - t0) / dil > self.latest.t + ts:
                     self.stats.deadline_misses += 1
+                due = self.latest.t + 2.0 * ts
                 k += 1
+            elif due is not None and now > due:
+                self._hold(now)  # the sample did not come: hold, do not compute from stale data
+                due += ts
+                k += 1
+            if time.monotonic() > deadline:
+                raise NodeError(f"VCU: no state from the plant within {self.timeout_s:g} s")
             if time.time() - last_hb > 0.5:
                 last_hb = time.time()
                 self.heartbeat()

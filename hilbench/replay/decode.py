@@ -4,6 +4,13 @@ Works on the bench's own ``bus.log`` and on a log that ``candump -L`` recorded: 
 matter, not who wrote the file.  Records are emitted in period order while the log streams
 (memory stays bounded): period k is complete once the state of period k+2 has been seen, or at
 the end of the log.
+
+The decoder judges every frame as the nodes do (:class:`~hilbench.bus.convert.StreamGuards`):
+foreign frames (unknown IDs, wrong lengths), bad CRCs and implausible counters are counted and
+ignored, so a log with fuzz or stray frames decodes to the clean run's records.  A last line
+cut off mid-way (a killed recorder) is skipped and counted.  The fault account comes from the
+log too: GW_Diag FaultCodes (injected, by kind) and the newest SBW_Fault (rejections, safe
+reactions).
 """
 
 from __future__ import annotations
@@ -15,21 +22,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import StateAssembler
+from hilbench.bus.convert import StateAssembler, StreamGuards
 from hilbench.bus.log import read_candump_log
 from hilbench.bus.messages import (
     BusMessage,
     GwDiag,
     SbwArrival,
+    SbwFault,
     SbwStatus,
     SbwStatusEcho,
     SbwStatusMailbox,
     TargetAngle,
     VcuTargetAngle,
 )
-from hilbench.bus.wrap import unwrap_s, unwrap_seq
+from hilbench.bus.wrap import unwrap, unwrap_s, unwrap_seq
 from hilbench.delay.types import Command, LatchReport
 from hilbench.errors import BusError
+from hilbench.faults.kinds import GATEWAY_FAULT_KINDS, kind_of_code
 from hilbench.sim.record import ControllerInfo, LatchInfo, StepRecord
 from hilbench.vehicle.state import VehicleState
 
@@ -43,7 +52,15 @@ class BusStats:
     frames: int = 0
     foreign: int = 0
     crc_errors: int = 0
+    counter_errors: int = 0
+    truncated_lines: int = 0
     by_name: Counter[str] = field(default_factory=Counter)
+    injected: dict[str, int] = field(default_factory=lambda: dict.fromkeys(GATEWAY_FAULT_KINDS, 0))
+    """Faults the gateway injected, by kind (from the GW_Diag FaultCodes)."""
+    rejected_crc: int = 0
+    """Target-angle frames the SBW rejected for a bad CRC (newest SBW_Fault, unwrapped)."""
+    rejected_counter: int = 0
+    safe_reactions: int = 0
     recovered_delays: dict[int, float] = field(default_factory=dict)
     """seq -> SBW arrival stamp minus VCU send stamp, as a VCU recovers it (bounded: last 4096)."""
     drawn_delays: dict[int, float] = field(default_factory=dict)
@@ -74,6 +91,18 @@ def read_vcu_csv(path: Path) -> Iterator[tuple[int, ControllerInfo]]:
             )
 
 
+#: Messages the decoder judges by CRC and counter (the state frames: their assembler does).
+_GUARDED = (
+    VcuTargetAngle,
+    GwDiag,
+    SbwStatus,
+    SbwStatusEcho,
+    SbwStatusMailbox,
+    SbwArrival,
+    SbwFault,
+)
+
+
 class LogDecoder:
     """Streams ``StepRecord``s out of a candump log; ``stats`` fills in as it goes."""
 
@@ -92,6 +121,7 @@ class LogDecoder:
         self._seq_ref = 0
         self._t_ref = 0.0
         self._k_max = -1
+        self._guards = StreamGuards()
 
     def _k_of(self, t: float) -> int:
         return int(t / self.ts + 1e-6)
@@ -101,6 +131,8 @@ class LogDecoder:
             d.pop(next(iter(d)))
 
     def _on(self, msg: BusMessage) -> None:
+        if isinstance(msg, _GUARDED) and not self._guards.judge(msg):
+            return
         st = self._states.add(msg)
         if st is not None:
             k = round(st.t / self.ts)
@@ -110,8 +142,16 @@ class LogDecoder:
             return
         if isinstance(msg, VcuTargetAngle):
             self._command(msg)
+        elif isinstance(msg, SbwFault):
+            bs = self.stats
+            bs.rejected_crc = unwrap(msg.rejected_crc, bs.rejected_crc, 16)
+            bs.rejected_counter = unwrap(msg.rejected_counter, bs.rejected_counter, 16)
+            bs.safe_reactions = unwrap(msg.safe_reactions, bs.safe_reactions, 16)
         elif isinstance(msg, GwDiag):
             seq = unwrap_seq(msg.seq, self._seq_ref)
+            kind = kind_of_code(msg.fault)
+            if kind is not None:
+                self.stats.injected[kind] += 1
             self._drawn[seq] = msg.delay_s
             self.stats.drawn_delays[seq] = msg.delay_s
             self._bound(self.stats.drawn_delays)
@@ -180,10 +220,13 @@ class LogDecoder:
                 k=k, state=p.state, cmd=p.cmd, drawn_delay=drawn, latches=tuple(p.latches)
             )
 
+    def _truncated(self, _line: str) -> None:
+        self.stats.truncated_lines += 1
+
     def records(self, path: Path) -> Iterator[StepRecord]:
         """Every period's record, in order."""
         try:
-            frames = read_candump_log(path)
+            frames = read_candump_log(path, skip_truncated=True, on_truncated=self._truncated)
             for frame in frames:
                 self.stats.frames += 1
                 try:
@@ -202,4 +245,8 @@ class LogDecoder:
                 yield from self._emit_until(self._k_max - 2)
         except (OSError, ValueError) as exc:
             raise BusError(f"{path}: cannot read the candump log: {exc}") from exc
+        finally:
+            self.stats.counter_errors = (
+                self._guards.rejected_counter + self._states.guards.rejected_counter
+            )
         yield from self._emit_until(self._k_max)

@@ -11,13 +11,41 @@ from pathlib import Path
 from types import TracebackType
 
 from hilbench.delay.types import Command, LatchReport
+from hilbench.faults.kinds import GATEWAY_FAULT_KINDS
 from hilbench.metrics import MetricsAccumulator
 from hilbench.metrics.accumulator import SteadyStateModel
 from hilbench.sim.trace import TraceWriter
 from hilbench.track.base import Track
 from hilbench.vehicle.state import VehicleState
 
-__all__ = ["ControllerInfo", "LatchInfo", "RunRecorder", "StepRecord"]
+__all__ = ["ControllerInfo", "LatchInfo", "RunRecorder", "StepRecord", "faults_block"]
+
+
+def faults_block(
+    *,
+    injected: dict[str, int],
+    rejected_crc: int,
+    rejected_counter: int,
+    safe_reactions: int,
+    command_fallbacks: int | None,
+    state_holds: int | None,
+) -> dict[str, object]:
+    """The ``faults`` block of metrics.json (docs/faults.md).
+
+    ``injected``: faults the gateway injected, by kind (every kind listed, 0 when none);
+    ``rejected_crc`` / ``rejected_counter``: target-angle frames the SBW rejected;
+    ``safe_reactions``: entries into the SBW's safe reaction; ``command_fallbacks``: VCU
+    commands the bus could not carry, replaced (clip/hold); ``state_holds``: VCU periods
+    without a fresh valid state, last command held (None: not known, e.g. a node died).
+    """
+    return {
+        "injected": {k: int(injected.get(k, 0)) for k in GATEWAY_FAULT_KINDS},
+        "rejected_crc": rejected_crc,
+        "rejected_counter": rejected_counter,
+        "safe_reactions": safe_reactions,
+        "command_fallbacks": command_fallbacks,
+        "state_holds": state_holds,
+    }
 
 
 @dataclass(frozen=True, slots=True)

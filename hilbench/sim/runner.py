@@ -2,8 +2,10 @@
 
 The order of one period k mirrors the lockstep bench exactly: the plant publishes the state at
 t_k; the VCU computes and sends its command (with the feedback of every SBW cycle before t_k);
-the gateway draws the delay; the SBW latches at each of its cycle starts in [t_k, t_k+1) and the
-plant integrates in between.
+the gateway draws the delay and the faults and releases every frame due before t_k+1, which
+the SBW checks (CRC, alive counter) on arrival; the SBW latches at each of its cycle starts in
+[t_k, t_k+1) and the plant integrates in between.  A corrupted frame is modelled as what the
+SBW sees of it: a frame whose CRC fails (the gateway only draws bit patterns the CRC detects).
 """
 
 from __future__ import annotations
@@ -13,14 +15,19 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from hilbench.bus.codec import DEFAULT_DBC, Codec
+from hilbench.bus.e2e import COUNTER_MODULO
 from hilbench.bus.quantise import BusQuantiser
 from hilbench.control.model import ModelParams
 from hilbench.control.registry import make_controller
 from hilbench.delay import SbwClock, SbwMailbox, make_sampler
+from hilbench.delay.distributions import ConstantDelay, DelaySampler, NoDelay, TraceDelay
+from hilbench.errors import BusError, ConfigError
+from hilbench.faults.inject import FaultInjector
 from hilbench.metrics import write_metrics_json
 from hilbench.scenario import Scenario, dump_scenario
-from hilbench.sim.cores import GatewayCore, LatchEvent, SbwPlantCore, VcuCore
-from hilbench.sim.record import ControllerInfo, LatchInfo, RunRecorder, StepRecord
+from hilbench.sim.cores import GatewayCore, LatchEvent, SbwPlantCore, VcuCore, sendable
+from hilbench.sim.record import ControllerInfo, LatchInfo, RunRecorder, StepRecord, faults_block
 from hilbench.sim.seeds import stream
 from hilbench.track import Track, make_track
 from hilbench.vehicle import VehicleParams, VehiclePlant
@@ -29,15 +36,18 @@ __all__ = [
     "Bench",
     "SimResult",
     "build_bench",
+    "build_codec",
     "build_gateway",
     "build_sbw",
     "build_vcu",
+    "counter_window",
     "latch_info",
     "max_steps",
     "simulate",
 ]
 
 Progress = Callable[[int, int], None]
+_REPO_DBC_DIR = DEFAULT_DBC.parent
 
 
 @dataclass
@@ -74,13 +84,85 @@ def build_vcu(scn: Scenario) -> VcuCore:
     return VcuCore(controller)
 
 
-def build_gateway(scn: Scenario, *, base_dir: Path | None = None) -> GatewayCore:
-    """The gateway core: the delay sampler and its random stream (seeded by the scenario)."""
+def _delay_bound(sampler: DelaySampler) -> float | None:
+    """The largest delay ``sampler`` can draw (s), or None when it is unbounded."""
+    if isinstance(sampler, NoDelay):
+        return 0.0
+    if isinstance(sampler, ConstantDelay):
+        return sampler.value
+    if isinstance(sampler, TraceDelay):
+        return float(sampler.values.max())
+    return sampler.peak
+
+
+def counter_window(scn: Scenario, sampler: DelaySampler) -> int:
+    """The SBW's alive-counter window W (``sbw.counter_window``, else derived).
+
+    Derived from the delay bound b (the delay peak, plus the reorder extra delay when
+    reordering is on): W = min(7, max(2, ceil(b / Ts) + 1)) -- a command can overtake at most
+    ceil(b / Ts) earlier ones, so forward jumps and lateness stay within W; W >= 2 lets one
+    lost frame pass; an unbounded delay gets the largest unambiguous window, 7.
+    """
+    if scn.sbw.counter_window is not None:
+        return scn.sbw.counter_window
+    bound = _delay_bound(sampler)
+    if bound is None:
+        return COUNTER_MODULO // 2 - 1
+    reorder = scn.faults.reorder
+    if reorder is not None and reorder.p > 0:
+        bound += reorder.extra_delay_s
+    return min(COUNTER_MODULO // 2 - 1, max(2, math.ceil(bound / scn.ts_s - 1e-9) + 1))
+
+
+def resolve_dbc(scn: Scenario, base_dir: Path | None) -> Path:
+    """The DBC file of the scenario (``bus.dbc_file``, else the repository's).
+
+    A relative path starts from ``base_dir`` (the scenario's directory; the working
+    directory when None); the file must lie inside that directory tree or the repository's
+    ``dbc/`` (symlinks followed), and exist.  Raises ConfigError naming the field.
+    """
+    raw = scn.bus.dbc_file
+    if raw is None:
+        return DEFAULT_DBC
+    base = (base_dir if base_dir is not None else Path.cwd()).resolve()
+    path = (base / raw).resolve()
+    roots = (base, _REPO_DBC_DIR.resolve())
+    if not any(path.is_relative_to(r) for r in roots):
+        raise ConfigError(
+            f"bus.dbc_file: expected a path inside {roots[0]} or {roots[1]}, got {raw!r}"
+        )
+    if not path.is_file():
+        raise ConfigError(f"bus.dbc_file: expected an existing file, got {raw!r} ({path})")
+    return path
+
+
+def build_codec(scn: Scenario, *, base_dir: Path | None = None) -> Codec:
+    """A codec on the scenario's DBC; an unreadable or inconsistent DBC is a ConfigError."""
+    path = resolve_dbc(scn, base_dir)
+    try:
+        return Codec(path)
+    except BusError as exc:
+        raise ConfigError(f"bus.dbc_file: {exc}") from None
+
+
+def build_gateway(
+    scn: Scenario, *, base_dir: Path | None = None, codec: Codec | None = None
+) -> GatewayCore:
+    """The gateway core: the delay sampler and its random stream (seeded by the scenario),
+    and the fault injector (own stream ``faults``) when the scenario has faults."""
     sampler = make_sampler(scn.delay, ts=scn.ts_s, base_dir=base_dir)
-    return GatewayCore(sampler, stream(scn.seed, "delay"))
+    injector = None
+    if scn.faults.active:
+        n_bytes, crc_byte = (codec if codec is not None else Codec()).layout("SBW_TargetAngle")
+        injector = FaultInjector(
+            scn.faults, stream(scn.seed, "faults"), frame_bytes=n_bytes, crc_byte=crc_byte
+        )
+    return GatewayCore(sampler, stream(scn.seed, "delay"), injector)
 
 
-def build_sbw(scn: Scenario) -> tuple[SbwPlantCore, Track, VehicleParams]:
+def build_sbw(
+    scn: Scenario, *, base_dir: Path | None = None
+) -> tuple[SbwPlantCore, Track, VehicleParams]:
     """The SBW + plant core, started at the track's start, and the track and parameters."""
     params = VehicleParams.from_config(scn.vehicle)
     track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
@@ -88,24 +170,36 @@ def build_sbw(scn: Scenario) -> tuple[SbwPlantCore, Track, VehicleParams]:
     plant.reset(
         x=track.x_start, y=float(track.y(track.x_start)), psi=float(track.heading(track.x_start))
     )
+    sampler = make_sampler(scn.delay, ts=scn.ts_s, base_dir=base_dir)
     sbw = SbwPlantCore(
         plant,
         SbwMailbox(scn.sbw.policy),
         SbwClock(scn.sbw_cycle_s, scn.sbw.phase_s),
         dt=scn.plant.dt_s,
+        counter_window=counter_window(scn, sampler),
+        timeout_cycles=scn.sbw.timeout_cycles,
+        safe_reaction=scn.sbw.safe_reaction,
     )
     return sbw, track, params
 
 
-def build_bench(scn: Scenario, *, base_dir: Path | None = None) -> Bench:
-    """Build the three cores of a scenario (shared by ``hilbench sim`` and the bench nodes)."""
-    sbw, track, params = build_sbw(scn)
+def build_bench(
+    scn: Scenario, *, base_dir: Path | None = None, codec: Codec | None = None
+) -> Bench:
+    """Build the three cores of a scenario (shared by ``hilbench sim`` and the bench nodes).
+
+    Everything a run needs is checked here, before any output is written: the delay
+    sampler (trace file), the DBC (``bus.dbc_file``), the controller.
+    """
+    if codec is None and scn.bus.dbc_file is not None:
+        codec = build_codec(scn, base_dir=base_dir)
+    sbw, track, params = build_sbw(scn, base_dir=base_dir)
     return Bench(
         scenario=scn,
         track=track,
         params=params,
         vcu=build_vcu(scn),
-        gateway=build_gateway(scn, base_dir=base_dir),
+        gateway=build_gateway(scn, base_dir=base_dir, codec=codec),
         sbw=sbw,
     )
 
@@ -131,8 +225,9 @@ def simulate(
     ``bus_quantisation`` passes the VCU's measurement and the command through the DBC codec,
     exactly as the bench's frames carry them.
     """
-    bench = build_bench(scn, base_dir=base_dir)
-    quant = BusQuantiser() if bus_quantisation else None
+    codec = build_codec(scn, base_dir=base_dir) if bus_quantisation or scn.bus.dbc_file else None
+    bench = build_bench(scn, base_dir=base_dir, codec=codec)
+    quant = BusQuantiser(codec) if bus_quantisation else None
     track, vcu, gw, sbw = bench.track, bench.vcu, bench.gateway, bench.sbw
     n_max = max_steps(scn, track)
     if out_dir is not None:
@@ -147,13 +242,19 @@ def simulate(
             state = sbw.state
             if state.x >= track.x_end:
                 break
-            if quant is None:
-                cmd, out = vcu.step(state)
-            else:
-                cmd, out = vcu.step(quant.state(state))
+            cmd, out = vcu.step(state if quant is None else quant.state(state))
+            if not sendable(cmd.value):
+                cmd = vcu.fallback(cmd)
+            if quant is not None:
                 cmd = quant.command(cmd)
-            release, drawn = gw.on_command(cmd)
-            sbw.receive(cmd, release)
+            decision = gw.decide(cmd)
+            for fwd in gw.release_before((k + 1) * ts):
+                sbw.receive(
+                    fwd.cmd,
+                    fwd.release_s,
+                    alive=fwd.cmd.seq % COUNTER_MODULO,
+                    crc_ok=not fwd.corrupted,
+                )
             events = sbw.advance((k + 1) * ts)
             for ev in events:
                 for a in ev.arrivals:
@@ -164,7 +265,7 @@ def simulate(
                     k=k,
                     state=state,
                     cmd=cmd,
-                    drawn_delay=drawn,
+                    drawn_delay=decision.delay_s,
                     latches=tuple(latch_info(ev) for ev in events),
                     controller=ControllerInfo(
                         np=out.np,
@@ -181,6 +282,16 @@ def simulate(
         result = rec.result(controller=scn.controller.kind, seed=scn.seed)
         steps = rec.steps
     result["relaxations"] = vcu.controller.relaxations
+    result["complete"] = True
+    rej_crc, rej_counter, safe, _ = sbw.fault_state()
+    result["faults"] = faults_block(
+        injected=gw.injected,
+        rejected_crc=rej_crc,
+        rejected_counter=rej_counter,
+        safe_reactions=safe,
+        command_fallbacks=vcu.fallbacks,
+        state_holds=vcu.holds,
+    )
     if out_dir is not None:
         write_metrics_json(out_dir / "metrics.json", result)
     return SimResult(metrics=result, steps=steps, out_dir=out_dir)

@@ -38,7 +38,7 @@ def test_state_round_trip_any_frame_order() -> None:
     rng = random.Random(3)
     tx, rx = Codec(), Codec()
     asm = StateAssembler()
-    for k in range(300):  # sample counter wraps at 256
+    for k in range(40):  # the alive counter (the tie) wraps at 16
         s = VehicleState(
             t=0.02 * k,
             x=100.0 + 33.3 * 0.02 * k,
@@ -54,7 +54,7 @@ def test_state_round_trip_any_frame_order() -> None:
         frames = _wire(tx, rx, state_to_messages(s, k))
         rng.shuffle(frames)
         results = [asm.add(f) for f in frames]
-        assert results[:-1] == [None] * 4
+        assert results[:-1] == [None] * 5
         got = results[-1]
         assert got is not None
         assert got.t == pytest.approx(s.t, abs=0.5e-6)
@@ -92,8 +92,8 @@ def test_state_time_unwraps_across_the_stamp_wrap() -> None:
 def test_state_assembler_bounds_incomplete_samples() -> None:
     tx, rx = Codec(), Codec()
     asm = StateAssembler(max_pending=2)
-    s = VehicleState(t=0, x=0, y=0, psi=0, vx=30, vy=0, r=0, delta=0)
     for k in range(5):
+        s = VehicleState(t=0.02 * k, x=0, y=0, psi=0, vx=30, vy=0, r=0, delta=0)
         asm.add(_wire(tx, rx, state_to_messages(s, k))[0])  # only the stamp frame
     assert asm.dropped == 3
 

@@ -21,6 +21,7 @@ from hilbench.bus import (
     NodeId,
     NodeState,
     SbwArrival,
+    SbwFault,
     SbwStatus,
     SbwStatusEcho,
     SbwStatusMailbox,
@@ -28,6 +29,7 @@ from hilbench.bus import (
     TickPhase,
     VcuTargetAngle,
     VehHeading,
+    VehLateral,
     VehPosition,
     VehStamp,
     VehSteering,
@@ -56,11 +58,13 @@ def _random_messages(rng: random.Random) -> list[BusMessage]:
         SbwStatusEcho(rng.randrange(2**16), t),
         SbwStatusMailbox(rng.randrange(2**16), t, rng.randrange(16)),
         SbwArrival(rng.randrange(2**16), t),
-        VehStamp(rng.randrange(256), t, u(-800.0, 800.0)),
-        VehPosition(rng.randrange(256), u(-2e5, 2e5), u(-800.0, 800.0)),
-        VehHeading(rng.randrange(256), u(-200.0, 200.0), u(-8.0, 8.0)),
-        VehVelocity(rng.randrange(256), u(-130.0, 130.0), u(-130.0, 130.0)),
-        VehSteering(rng.randrange(256), u(-13.0, 13.0), u(-130.0, 130.0)),
+        VehStamp(t, u(-52.0, 52.0)),
+        VehPosition(u(-1.3e4, 1.3e4), u(-800.0, 800.0)),
+        VehHeading(u(-200.0, 200.0)),
+        VehVelocity(u(-130.0, 130.0)),
+        VehLateral(u(-130.0, 130.0), u(-8.0, 8.0)),
+        VehSteering(u(-0.83, 0.83), u(-130.0, 130.0)),
+        SbwFault(rng.randrange(2**16), rng.randrange(2**16), rng.randrange(2**16)),
         GwDiag(rng.randrange(2**16), u(0.0, 4000.0), rng.choice(list(GwFault))),
         *(Heartbeat(n, rng.choice(list(NodeState)), rng.randrange(2**16)) for n in NodeId),
     ]
@@ -135,16 +139,18 @@ def test_forward_refuses_other_frames() -> None:
         (VcuTargetAngle(1, math.nan, 0.0), "VCU_TargetAngle.TargetAngle"),
         (VcuTargetAngle(1, 0.0, math.inf), "VCU_TargetAngle.SendTime"),
         (VcuTargetAngle(1, 0.0, math.nan), "VCU_TargetAngle.SendTime"),
-        (VehPosition(0, 3e5, 0.0), "VEH_Position.X"),
-        (VehPosition(0, 0.0, -900.0), "VEH_Position.Y"),
-        (VehPosition(0, math.nan, 0.0), "VEH_Position.X"),
-        (VehHeading(0, 0.0, 9.0), "VEH_Heading.YawRate"),
-        (VehVelocity(0, -math.inf, 0.0), "VEH_Velocity.Vx"),
+        (VehPosition(2e4, 0.0), "VEH_Position.X"),
+        (VehPosition(0.0, -900.0), "VEH_Position.Y"),
+        (VehPosition(math.nan, 0.0), "VEH_Position.X"),
+        (VehLateral(0.0, 9.0), "VEH_Lateral.YawRate"),
+        (VehVelocity(-math.inf), "VEH_Velocity.Vx"),
+        (VehSteering(0.9, 0.0), "VEH_Steering.Delta"),
+        (VehStamp(0.0, 60.0), "VEH_Stamp.Ay"),
         (GwDiag(1, -0.001), "GW_Diag.Delay"),
         (GwDiag(1, 5000.0), "GW_Diag.Delay"),
         (VcuTargetAngle(-1, 0.0, 0.0), "VCU_TargetAngle.Seq"),
         (SbwStatus(0.0, 1, no_command=1), "SBW_Status.NoCommand"),  # type: ignore[arg-type]
-        (VehStamp(0, 0.0, "1"), "VEH_Stamp.Ay"),  # type: ignore[arg-type]
+        (VehStamp(0.0, "1"), "VEH_Stamp.Ay"),  # type: ignore[arg-type]
     ],
 )
 def test_out_of_range_nan_and_bad_types_raise_bus_error(msg: BusMessage, signal: str) -> None:
@@ -249,6 +255,6 @@ def test_unknown_frame_name_and_wrong_class() -> None:
 
 
 def test_messages_are_frozen_and_replaceable() -> None:
-    msg = VehPosition(1, 2.0, 3.0)
+    msg = VehPosition(2.0, 3.0)
     assert replace(msg, x=4.0).x == 4.0
-    assert [f.name for f in fields(msg)] == ["counter", "x", "y"]
+    assert [f.name for f in fields(msg)] == ["alive", "e2e", "x", "y"]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import can
 import cantools
+from cantools.database.can import Database
 
 from hilbench.bus.codec import DEFAULT_DBC
 
@@ -20,19 +21,24 @@ def test_latch_rule_is_visible_in_the_log(bench_dir: Path) -> None:
     SBW_Status with Fresh=1 is one that was applied.  The rest were overwritten."""
     b = bench_run(bench_dir, "virtual", 1)
     db = cantools.database.load_file(str(DEFAULT_DBC))
+    assert isinstance(db, Database)
     arrivals = fresh = overwritten_field = 0
+
+    def field(msg: can.Message, signal: str) -> int:
+        values = db.decode_message(msg.arbitration_id, bytes(msg.data), decode_choices=False)
+        assert isinstance(values, dict)
+        value = values[signal]
+        assert isinstance(value, int | float)
+        return int(value)
+
     for msg in can.CanutilsLogReader(str(b.out_dir / "bus.log")):
         name = db.get_message_by_frame_id(msg.arbitration_id).name
         if name == "SBW_Arrival":
             arrivals += 1
         elif name == "SBW_Status":
-            fresh += int(
-                db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)["Fresh"]
-            )
+            fresh += field(msg, "Fresh")
         elif name == "SBW_StatusMailbox":
-            overwritten_field += int(
-                db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)["Overwritten"]
-            )
+            overwritten_field += field(msg, "Overwritten")
     model = sim_run(bench_dir, 1, quantised=False).metrics["overwritten_commands"]
     assert arrivals - fresh == model
     assert overwritten_field == model

@@ -30,13 +30,14 @@ def _column(path: Path, name: str) -> list[str]:
 def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, seed: int) -> None:
     b = bench_run(bench_dir, interface, seed)
     s = sim_run(bench_dir, seed, quantised=True)
+    assert s.out_dir is not None
     # the same delays, drawn from the same seeded stream, in the same order
     assert _column(b.out_dir / "trace.csv", "drawn_delay") == _column(
         s.out_dir / "trace.csv", "drawn_delay"
-    )  # type: ignore[operator]
+    )
     # the same commands and the same SBW latches, to the printed digit
     for col in ("cmd", "cmd_seq", "applied_seq", "overwritten"):
-        assert _column(b.out_dir / "trace.csv", col) == _column(s.out_dir / "trace.csv", col), col  # type: ignore[operator]
+        assert _column(b.out_dir / "trace.csv", col) == _column(s.out_dir / "trace.csv", col), col
     bm, sm = b.metrics, s.metrics
     assert bm["samples"] == sm["samples"]
     assert bm["overwritten_commands"] == sm["overwritten_commands"]
@@ -49,9 +50,10 @@ def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, 
 def test_bench_within_one_percent_of_plain_simulation(bench_dir: Path, seed: int) -> None:
     b = bench_run(bench_dir, "virtual", seed)
     s = sim_run(bench_dir, seed, quantised=False)
+    assert s.out_dir is not None
     assert _column(b.out_dir / "trace.csv", "drawn_delay") == _column(
         s.out_dir / "trace.csv", "drawn_delay"
-    )  # type: ignore[operator]
+    )
     for key in ("tracking_error_m", "yaw_rate_error_rad_s", "sideslip_error_rad"):
         vb = b.metrics[key]["mean"]  # type: ignore[index]
         vs = s.metrics[key]["mean"]  # type: ignore[index]
@@ -81,4 +83,4 @@ def test_vcu_recovers_every_drawn_delay(bench_dir: Path, interface: str) -> None
     arrived = sum(1 for ti, di in zip(t, d, strict=True) if ti + di <= last_latch + 1e-9)
     assert arrived >= n - 4  # all but the last few, still in flight when the run ends
     assert tau["commands"] == arrived  # type: ignore[index]
-    assert tau["max_abs_error_s"] <= 1e-6  # type: ignore[index,operator]
+    assert tau["max_abs_error_s"] <= 1e-6  # type: ignore[index]

@@ -111,7 +111,7 @@ BAD: list[tuple[str, str | bytes, str, str]] = [
         "unknown-depth2",
         "controller:\n  npp: 3\n",
         "controller.npp",
-        "unknown key 'npp': expected one of kind, np, nc",
+        "unknown key 'npp': expected one of kind, solver, np, nc",
     ),
     (
         "unknown-depth3",

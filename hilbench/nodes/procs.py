@@ -1,0 +1,257 @@
+"""The bench as processes (``socketcan``, ``udp-netns``): start, watch, stop.
+
+Each node is ``python -m hilbench.nodes.process ROLE`` (inside a private network namespace for
+``udp-netns``), in its own process group so that Ctrl-C reaches the launcher alone.  The
+launcher names a node that dies (exit code or signal) or stops (state ``T``, SIGSTOP, for
+``hang_s``), and stops the rest in :data:`~hilbench.nodes.context.STOP_ORDER` with SIGTERM,
+then SIGKILL after :data:`~hilbench.nodes.context.STOP_GRACE_S`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import selectors
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+from hilbench.bus.netns import netns_exec_prefix, private_netns
+from hilbench.nodes.context import (
+    ROLES,
+    STOP_GRACE_S,
+    STOP_ORDER,
+    BenchContext,
+    Outcome,
+    Progress,
+    Sidecar,
+)
+
+__all__ = ["describe_exit", "pids", "process_state", "run_processes"]
+
+
+def pids(procs: dict[str, subprocess.Popen[str]]) -> dict[str, int]:
+    """Role -> process id."""
+    return {r: p.pid for r, p in procs.items()}
+
+
+@contextmanager
+def _prefix(iface: str) -> Iterator[list[str]]:
+    if iface == "udp-netns":
+        with private_netns() as ns:
+            yield netns_exec_prefix(ns)
+    else:
+        yield []
+
+
+def run_processes(
+    out_dir: Path,
+    base_dir: Path | None,
+    iface: str,
+    channel: str,
+    progress: Progress | None,
+    ready_timeout_s: float,
+    sidecar: Sidecar | None,
+    hang_s: float,
+    outcome: Outcome,
+) -> dict[str, dict[str, Any]]:
+    scenario_file = out_dir / "scenario.yaml"
+    procs: dict[str, subprocess.Popen[str]] = {}
+    logs: dict[str, IO[str]] = {}
+    with _prefix(iface) as prefix, ExitStack() as stack:
+        for role in ROLES:
+            cmd = [
+                *prefix,
+                sys.executable,
+                "-m",
+                "hilbench.nodes.process",
+                role,
+                str(scenario_file),
+                "--interface",
+                iface,
+                "--channel",
+                channel,
+                "--out",
+                str(out_dir),
+            ]
+            if base_dir is not None:
+                cmd += ["--base-dir", str(base_dir)]
+            logs[role] = stack.enter_context((out_dir / f"node-{role}.stderr").open("w"))
+            procs[role] = subprocess.Popen(
+                cmd,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=logs[role],
+                text=True,
+                bufsize=1,
+                process_group=0,  # Ctrl-C reaches the launcher only; it stops the nodes
+            )
+            stack.callback(_reap, procs[role])
+        sel = selectors.DefaultSelector()
+        for role, p in procs.items():
+            assert p.stdout is not None
+            sel.register(p.stdout, selectors.EVENT_READ, role)
+        try:
+            if _wait_ready(procs, sel, out_dir, iface, channel, ready_timeout_s, outcome):
+                with ExitStack() as side:
+                    if sidecar is not None:
+                        ctx = BenchContext(iface, channel, tuple(prefix), out_dir, pids(procs))
+                        side.enter_context(sidecar(ctx))
+                    plant = procs["plant"]
+                    assert plant.stdin is not None
+                    outcome.started = True
+                    plant.stdin.write("GO\n")
+                    plant.stdin.flush()
+                    _monitor(procs, sel, out_dir, progress, hang_s, outcome)
+        except KeyboardInterrupt:
+            outcome.interrupted = True
+        _stop_processes(procs, outcome)
+    stats: dict[str, dict[str, Any]] = {}
+    for role in ROLES:
+        f = out_dir / f"node-{role}.json"
+        if f.exists():
+            with contextlib.suppress(ValueError):
+                stats[role] = json.loads(f.read_text(encoding="utf-8"))
+    return stats
+
+
+def _wait_ready(
+    procs: dict[str, subprocess.Popen[str]],
+    sel: selectors.BaseSelector,
+    out_dir: Path,
+    iface: str,
+    channel: str,
+    ready_timeout_s: float,
+    outcome: Outcome,
+) -> bool:
+    pending = set(ROLES)
+    deadline = time.monotonic() + ready_timeout_s
+    while pending:
+        left = deadline - time.monotonic()
+        dead = [r for r in pending if procs[r].poll() is not None]
+        if dead or left <= 0:
+            who = dead[0] if dead else sorted(pending)[0]
+            outcome.fail(
+                f"{who} did not come up on {iface} {channel} "
+                f"within {ready_timeout_s:g} s{_tail(out_dir, who)}"
+            )
+            return False
+        for key, _ in sel.select(min(left, 0.2)):
+            line = key.fileobj.readline()  # type: ignore[union-attr]
+            if line.startswith("READY"):
+                pending.discard(key.data)
+    return True
+
+
+def describe_exit(code: int) -> str:
+    """``exit 1`` or ``killed by SIGKILL`` for a process return code."""
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit {code}"
+
+
+def process_state(pid: int) -> str | None:
+    """The state letter of process ``pid`` from /proc (R, S, T, Z, ...), None if unknown."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
+    except OSError:
+        return None
+    tail = text.rsplit(")", 1)[-1].split()
+    return tail[0] if tail else None
+
+
+def _monitor(
+    procs: dict[str, subprocess.Popen[str]],
+    sel: selectors.BaseSelector,
+    out_dir: Path,
+    progress: Progress | None,
+    hang_s: float,
+    outcome: Outcome,
+) -> None:
+    """Follow the run until the plant ends it or a node dies or hangs (then record why)."""
+    stopped_since: dict[str, float] = {}
+    while True:
+        for key, _ in sel.select(0.1):
+            line = key.fileobj.readline()  # type: ignore[union-attr]
+            if line.startswith("PROGRESS") and progress is not None:
+                _, k, n = line.split()
+                progress(int(k), int(n))
+        codes = {r: p.poll() for r, p in procs.items()}
+        failed = [r for r, c in codes.items() if c not in (None, 0)]
+        if failed:
+            role = failed[0]
+            code = codes[role]
+            assert code is not None
+            outcome.fail(f"{role} died ({describe_exit(code)}){_tail(out_dir, role)}")
+            return
+        now = time.monotonic()
+        for role, p in procs.items():
+            if codes[role] is None and process_state(p.pid) in ("T", "t"):
+                since = stopped_since.setdefault(role, now)
+                if now - since >= hang_s:
+                    outcome.fail(
+                        f"{role} hangs: its process has been stopped (SIGSTOP, state T) for "
+                        f"{now - since:.1f} s"
+                    )
+                    return
+            else:
+                stopped_since.pop(role, None)
+        if codes["plant"] == 0:
+            end = time.monotonic() + 10.0
+            while time.monotonic() < end and any(p.poll() is None for p in procs.values()):
+                time.sleep(0.05)
+            late = [r for r, p in procs.items() if p.poll() is None]
+            if late:
+                outcome.fail(f"{', '.join(late)} did not stop after the plant's STOP")
+                return
+            bad = [r for r, p in procs.items() if p.returncode != 0]
+            if bad:
+                code = procs[bad[0]].returncode
+                outcome.fail(f"{bad[0]} failed ({describe_exit(code)}){_tail(out_dir, bad[0])}")
+            return
+
+
+def _stop_processes(procs: dict[str, subprocess.Popen[str]], outcome: Outcome) -> None:
+    """SIGTERM the live nodes in :data:`STOP_ORDER`, SIGKILL what does not stop in time."""
+    for group in STOP_ORDER:
+        live = [procs[r] for r in group if procs[r].poll() is None]
+        for p in live:
+            with contextlib.suppress(ProcessLookupError):
+                if process_state(p.pid) in ("T", "t"):
+                    os.kill(p.pid, signal.SIGCONT)
+                p.terminate()
+        end = time.monotonic() + STOP_GRACE_S
+        for p in live:
+            try:
+                p.wait(max(0.0, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def _reap(p: subprocess.Popen[str]) -> None:
+    if p.poll() is None:
+        p.terminate()
+        try:
+            p.wait(2.0)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _tail(out_dir: Path, role: str) -> str:
+    f = out_dir / f"node-{role}.stderr"
+    try:
+        lines = [ln for ln in f.read_text(encoding="utf-8").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return f": {lines[-1]}" if lines else ""
