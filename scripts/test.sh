@@ -56,12 +56,12 @@ tmp=$(mktemp -d)
 tier host "$tmp/host.log" .venv/bin/pytest -q -m "not vcan" "$@"
 
 if [ -e /sys/class/net/vcan0 ]; then
-    tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan
+    tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan tests/nodes
 else
     before=$fail
     if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
         tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
-            .venv/bin/python -m pytest -q -p no:cacheprovider -m vcan tests/vcan
+            .venv/bin/python -m pytest -q -p no:cacheprovider -m vcan tests/vcan tests/nodes
         rc=$?
         if [ $rc -eq 3 ] && [ "${CI:-}" != "true" ]; then
             echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"

@@ -22,9 +22,29 @@ def paper(seed: int) -> Scenario:
     return load_scenario(PAPER, overrides={"seed": seed})
 
 
-def interfaces() -> list[str]:
+VCAN = Path("/sys/class/net/vcan0").exists()
+
+
+def interfaces() -> list[object]:
+    """Every bus these tests run on here: virtual, udp-netns where ip netns works, and real
+    socketcan on vcan0 where it exists (marked ``vcan``: the VM tier runs those)."""
     ok, _ = netns_available()
-    return ["virtual", "udp-netns"] if ok else ["virtual"]
+    out: list[object] = ["virtual", "udp-netns"] if ok else ["virtual"]
+    if VCAN:
+        out.append(pytest.param("socketcan", marks=pytest.mark.vcan))
+    return out
+
+
+def bench_cases(seeds: list[int]) -> list[object]:
+    """(interface, seed) pairs: every seed on the host buses, the first on socketcan (each
+    socketcan run costs minutes inside the VM)."""
+    cases: list[object] = []
+    for iface in interfaces():
+        if isinstance(iface, str):
+            cases += [(iface, s) for s in seeds]
+        else:
+            cases.append(pytest.param("socketcan", seeds[0], marks=pytest.mark.vcan))
+    return cases
 
 
 @pytest.fixture(scope="session")
@@ -40,6 +60,7 @@ def bench_run(base: Path, interface: str, seed: int, tag: str = "a") -> BenchRes
             out_dir=base / f"{interface}-{seed}-{tag}",
             base_dir=PAPER.parent,
             interface=interface,
+            ready_timeout_s=600.0,
         )
     return _bench[key]
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import bench_run, interfaces, sim_run
+from .conftest import bench_cases, bench_run, interfaces, sim_run
 
 SEEDS = [1, 2, 3]
 # Bound on the mean tracking error from the signal quantisation alone (docs/can.md): the
@@ -25,8 +25,7 @@ def _column(path: Path, name: str) -> list[str]:
         return [row[name] for row in csv.DictReader(fh)]
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("interface", interfaces())
+@pytest.mark.parametrize(("interface", "seed"), bench_cases(SEEDS))
 def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, seed: int) -> None:
     b = bench_run(bench_dir, interface, seed)
     s = sim_run(bench_dir, seed, quantised=True)
