@@ -36,7 +36,7 @@ tier() {  # tier NAME LOGFILE CMD...: run a pytest tier, keep its closing line f
     return $rc
 }
 
-step "setup" bash scripts/setup.sh || exit 1
+step "setup" bash scripts/setup.sh dev,bench || exit 1
 step "test dependencies (apt)" bash scripts/setup_test_deps.sh || fail=1
 vm_ready=0
 if [ ! -e /sys/class/net/vcan0 ]; then
