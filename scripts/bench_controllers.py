@@ -252,51 +252,20 @@ def summarise(times: list[npt.NDArray[np.int64]]) -> dict[str, Any]:
 # ------------------------------------------------------------------------------- QP backend
 
 SOLVERS = ("osqp", "daqp")
-_DAQP_INF = 1e30  # DAQP's infinity
-
-
-def _daqp_solve(
-    self: DenseQp,
-    p: FloatArray,
-    q: FloatArray,
-    a: FloatArray,
-    lo: FloatArray,
-    hi: FloatArray,
-    x0: FloatArray | None = None,
-) -> QpResult:
-    """``DenseQp.solve`` on the same scaled dense QP with DAQP (dual active set, cold start)."""
-    import daqp  # type: ignore[import-not-found, import-untyped, unused-ignore]
-
-    bu = np.minimum(hi, _DAQP_INF)
-    bl = np.maximum(lo, -_DAQP_INF)
-    sense = np.zeros(bu.size, dtype=np.int32)
-    x, _, flag, info = daqp.solve(
-        np.ascontiguousarray(p), q, np.ascontiguousarray(a), bu, bl, sense
-    )
-    ok = flag > 0 and bool(np.all(np.isfinite(x)))
-    iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
-    return QpResult(
-        x=np.asarray(x, dtype=np.float64) if ok else None,
-        status=f"daqp exitflag {flag}",
-        ok=ok,
-        iterations=iters,
-    )
 
 
 @contextmanager
 def qp_backend(solver: str) -> Iterator[None]:
-    """Swap ``DenseQp.solve`` for another solver inside the block (an experiment only)."""
-    if solver == "osqp":
-        yield
-        return
-    if solver != "daqp":
+    """Controllers built inside the block solve with ``solver`` (hilbench's own backends,
+    ``hilbench.control.qp``), whatever their scenario says; the recorded states stay OSQP's."""
+    if solver not in SOLVERS:
         raise ValueError(f"solver: expected one of {SOLVERS}, got {solver!r}")
-    original = DenseQp.solve
-    qp_module.DenseQp.solve = _daqp_solve  # type: ignore[method-assign]
+    original = predictive_module._SOLVERS["osqp"]
+    predictive_module._SOLVERS["osqp"] = predictive_module._SOLVERS[solver]
     try:
         yield
     finally:
-        qp_module.DenseQp.solve = original  # type: ignore[method-assign]
+        predictive_module._SOLVERS["osqp"] = original
 
 
 # ------------------------------------------------------------------------------- one row
