@@ -9,6 +9,7 @@ import typer
 from hilbench import __version__
 from hilbench.cli.compare import compare
 from hilbench.cli.export import export
+from hilbench.cli.live import watch
 from hilbench.cli.node import node
 from hilbench.cli.replay import replay
 from hilbench.cli.report import report
@@ -52,6 +53,7 @@ app.command("sweep")(sweep)
 app.command("tune")(tune)
 app.command("report")(report)
 app.command("run")(run)
+app.command("watch")(watch)
 app.command("node")(node)
 app.command("replay")(replay)
 app.add_typer(vcan_app, name="vcan")

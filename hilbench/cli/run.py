@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.cli.live import live_view
 from hilbench.cli.node import ChannelOpt, InterfaceOpt
 from hilbench.cli.sim import metrics_table
-from hilbench.nodes import run_bench
+from hilbench.nodes import resolve_interface, run_bench
 from hilbench.scenario import load_scenario
+from hilbench.sim.runner import build_codec
+from hilbench.tools.live import LiveMonitor
 
 __all__ = ["run"]
 
@@ -31,48 +34,41 @@ def run(
     """Run SCENARIO on the bench: VCU, gateway and SBW/plant nodes over CAN.
 
     Writes bus.log (candump -L), trace.csv, metrics.json and scenario.yaml. Without vcan0 the
-    bench falls back to python-can's in-process virtual bus and says so.
+    bench falls back to python-can's in-process virtual bus and says so.  On a terminal a live
+    view (simulated time, speed, lateral error, delays, latch overwrites, frame rates, deadline
+    misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """
     overrides: dict[str, object] = {} if seed is None else {"seed": seed}
     scn = load_scenario(scenario, overrides=overrides)
     iface = scn.bus.interface if interface == "auto" else interface
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-run-{scn.seed}"
     show = not (quiet or json_out)
-    with Progress(
-        TextColumn("[bold]run[/] {task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} periods"),
-        TimeElapsedColumn(),
-        console=console,
-        disable=not show,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(scn.name, total=None)
 
-        def tick(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+    def announce(why: str) -> None:
+        if not show:
+            return
+        if why.startswith("socketcan unavailable"):
+            console.print(
+                f"[yellow]bus:[/] no usable {channel} here, so the bench runs on "
+                f"python-can's in-process virtual bus ({why})",
+                highlight=False,
+            )
+        else:
+            console.print(f"[green]bus:[/] {why}", highlight=False)
 
-        def announce(why: str) -> None:
-            if json_out or quiet:
-                return
-            if why.startswith("socketcan unavailable"):
-                console.print(
-                    f"[yellow]bus:[/] no usable {channel} here, so the bench runs on "
-                    f"python-can's in-process virtual bus ({why})",
-                    highlight=False,
-                )
-            else:
-                console.print(f"[green]bus:[/] {why}", highlight=False)
-
-        res = run_bench(
-            scn,
-            out_dir=out_dir,
-            base_dir=scenario.parent,
-            interface=iface,
-            channel=channel,
-            progress=tick,
-            announce=announce,
-        )
+    iface = resolve_interface(iface, channel, announce)
+    base_dir = scenario.parent
+    bench = partial(
+        run_bench, scn, out_dir=out_dir, base_dir=base_dir, interface=iface, channel=channel
+    )
+    if not show:
+        res = bench(announce=announce)
+    else:
+        monitor = LiveMonitor(out_dir, scn, build_codec(scn, base_dir=base_dir))
+        with live_view(
+            console, monitor, monitor.expected_periods, interface=iface, deferred=True
+        ) as view:
+            res = bench(announce=announce, progress=view.progress, sidecar=view.sidecar)
     if json_out:
         typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))
         return

@@ -1,4 +1,5 @@
-"""hilbench.tools: the CAN engineer's toolbox (log export, scenario schema and reference).
+"""hilbench.tools: the CAN engineer's toolbox (log export, scenario schema and reference, the
+live monitor of a run directory).
 
 See ``docs/toolbox.md``.
 """
@@ -12,6 +13,7 @@ from hilbench.tools.export import (
     export_log,
     load_names_database,
 )
+from hilbench.tools.live import FrameRate, LiveMonitor, LiveSnapshot, TailReader
 from hilbench.tools.logscan import (
     MAX_CHANNEL,
     LogSummary,
@@ -30,8 +32,12 @@ __all__ = [
     "CanoeAscWriter",
     "ExportFormat",
     "ExportResult",
+    "FrameRate",
+    "LiveMonitor",
+    "LiveSnapshot",
     "LogSummary",
     "SignalCsvWriter",
+    "TailReader",
     "asc_date",
     "assign_channels",
     "default_out_path",
