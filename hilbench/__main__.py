@@ -1,5 +1,6 @@
-"""``python -m hilbench``."""
+"""``python -m hilbench``: the same program as the ``hilbench`` console script."""
 
 from hilbench.cli.app import main
 
-main()
+if __name__ == "__main__":
+    main()

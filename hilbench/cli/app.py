@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from hilbench import __version__
+from hilbench.cli.common import LightGroup
 from hilbench.cli.compare import compare
 from hilbench.cli.export import export
 from hilbench.cli.live import watch
@@ -23,6 +24,7 @@ from hilbench.cli.vcan import vcan_app
 __all__ = ["app", "main"]
 
 app = typer.Typer(
+    cls=LightGroup,
     no_args_is_help=True,
     help="hilbench: HIL steering bench over CAN (UM-AMPC).",
     pretty_exceptions_enable=False,

@@ -1,20 +1,37 @@
-"""Shared CLI pieces: options defined once, the error edge, the console."""
+"""Shared CLI pieces: options defined once, the error edge, the console.
+
+Startup budget: ``hilbench --version``, ``--help``, ``COMMAND --help`` and shell completion
+(which runs the program on every TAB) import ``hilbench.cli.app`` and nothing else.  This
+module and every ``hilbench/cli`` module must therefore stay light at import time: typer, rich,
+the standard library and ``hilbench.errors`` only.  Anything that pulls numpy, scipy, cantools,
+python-can, osqp or pydantic (the scenario model, ``hilbench.bus``, ``hilbench.nodes``,
+``hilbench.tools``, ``hilbench.experiments``, ...) is imported inside the command's body.
+The few values a command *signature* needs from such a package are mirrored here
+(:data:`NODE_ROLES`, :data:`DEFAULT_DBC`, :class:`ExportTarget`); ``tests/cli/test_startup.py``
+checks that they equal the originals and that the import stays light.
+"""
 
 from __future__ import annotations
 
 import sys
 from collections.abc import Callable
+from enum import StrEnum
 from functools import wraps
 from pathlib import Path
 from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
+from typer.core import TyperGroup
 
 from hilbench.errors import ConfigError, HilbenchError
 
 __all__ = [
+    "DEFAULT_DBC",
+    "NODE_ROLES",
+    "ExportTarget",
     "JsonOpt",
+    "LightGroup",
     "OutOpt",
     "QuietOpt",
     "ScenarioArg",
@@ -26,6 +43,48 @@ __all__ = [
 
 console = Console()
 err_console = Console(stderr=True)
+
+#: Bench node roles, in start order (mirror of ``hilbench.nodes.context.ROLES``).
+NODE_ROLES: tuple[str, ...] = ("recorder", "vcu", "gateway", "plant")
+
+#: The bench's CAN database (mirror of ``hilbench.bus.codec.DEFAULT_DBC``; this file is at the
+#: same depth, ``hilbench/<pkg>/<module>.py``).
+DEFAULT_DBC = Path(__file__).resolve().parents[2] / "dbc" / "hilbench.dbc"
+
+
+class ExportTarget(StrEnum):
+    """``hilbench export --to`` choices (the values of ``hilbench.tools.export.ExportFormat``,
+    which lives beside cantools and numpy; the command converts by value)."""
+
+    BLF = "blf"
+    ASC = "asc"
+    CSV = "csv"
+    MF4 = "mf4"
+
+    @property
+    def binary(self) -> bool:
+        """True for formats that cannot go to a text stream (stdout)."""
+        return self in (ExportTarget.BLF, ExportTarget.MF4)
+
+
+class LightGroup(TyperGroup):
+    """A typer group whose ``COMMAND --help`` does not import pydantic (~150 ms).
+
+    typer 0.29 coerces every processed parameter through a pydantic ``TypeAdapter`` unless it
+    is a ``bool`` whose value already is a bool; the group's own ``--help``,
+    ``--install-completion`` and ``--show-completion`` flags default to ``None``, so
+    ``hilbench export --help`` built a pydantic adapter just to pass ``None`` through.  Here a
+    flag with no default gets ``False`` (what click itself uses; every callback tests the value
+    for truth, and the help text shows no default for these flags), so the group parses its
+    flags without pydantic.  Commands still coerce their own values with pydantic.
+    """
+
+    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:  # type: ignore[override]
+        for param in self.get_params(ctx):
+            if getattr(param, "is_flag", False) and param.default is None:
+                param.default = False
+        return super().parse_args(ctx, args)
+
 
 P = ParamSpec("P")
 R = TypeVar("R")

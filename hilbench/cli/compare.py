@@ -5,28 +5,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.markup import escape
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-from rich.table import Table
 
 from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
-from hilbench.experiments.compare import plan_compare, run_compare
-from hilbench.experiments.executors import make_executor
-from hilbench.experiments.matrix import CompareMatrix
-from hilbench.experiments.results import format_pct
-from hilbench.experiments.stats import COMPARE_METRICS
-from hilbench.experiments.tasks import RunRecord, run_function
-from hilbench.scenario import load_scenario
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from hilbench.experiments.tasks import RunRecord
 
 __all__ = ["ExecutorOpt", "SvgOpt", "WorkersOpt", "compare", "compare_tables", "run_progress"]
 
@@ -49,6 +38,15 @@ SvgOpt = Annotated[
 
 def run_progress(quiet: bool, label: str) -> Progress:
     """The progress bar over runs (rich; transient, off with --quiet)."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
     return Progress(
         TextColumn(f"[bold]{label}[/]"),
         BarColumn(),
@@ -89,6 +87,12 @@ def _value_cell(v: object, scale: float) -> str:
 def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list[Table]:
     """One rich table per distribution: rows peak x controller; each cell the value ± 95 %
     half-width over seeds and, below it, the paired % vs the baseline ± 95 % half-width."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    from hilbench.experiments.results import format_pct
+    from hilbench.experiments.stats import COMPARE_METRICS
+
     out: list[Table] = []
     for dist in dict.fromkeys(str(r["distribution"]) for r in table):
         rows = [r for r in table if r["distribution"] == dist]
@@ -158,6 +162,12 @@ def compare(
     quiet: QuietOpt = False,
 ) -> None:
     """Run the comparison matrix of SCENARIO: print the table, write results and a report."""
+    from hilbench.experiments.compare import plan_compare, run_compare
+    from hilbench.experiments.executors import make_executor
+    from hilbench.experiments.matrix import CompareMatrix
+    from hilbench.experiments.tasks import run_function
+    from hilbench.scenario import load_scenario
+
     run_fn = run_function(bus)
     scn = load_scenario(scenario)
     matrix = CompareMatrix.from_options(

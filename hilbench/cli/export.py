@@ -6,14 +6,14 @@ import shutil
 import sys
 import tempfile
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.bus.codec import DEFAULT_DBC
-from hilbench.cli.common import QuietOpt, console, err_console, guarded
-from hilbench.tools.export import ExportFormat, ExportResult, export_log
-from hilbench.tools.logscan import parse_channel_map
+from hilbench.cli.common import DEFAULT_DBC, ExportTarget, QuietOpt, console, err_console, guarded
+
+if TYPE_CHECKING:
+    from hilbench.tools.export import ExportResult
 
 __all__ = ["export"]
 
@@ -23,7 +23,7 @@ LogArg = Annotated[
         help="candump -L log (a run's bus.log); - reads stdin.", show_default=False, metavar="LOG"
     ),
 ]
-ToOpt = Annotated[ExportFormat, typer.Option("--to", "-t", help="Target format.")]
+ToOpt = Annotated[ExportTarget, typer.Option("--to", "-t", help="Target format.")]
 ExportOutOpt = Annotated[
     Path | None,
     typer.Option(
@@ -68,7 +68,7 @@ def _summary(res: ExportResult, log: str) -> str:
 
 def _run(
     log: Path,
-    to: ExportFormat,
+    to: ExportTarget,
     out: Path | None,
     dbc: Path | None,
     decoded: bool,
@@ -76,10 +76,14 @@ def _run(
     quiet: bool,
     label: str,
 ) -> None:
+    from hilbench.tools.export import ExportFormat, export_log
+    from hilbench.tools.logscan import parse_channel_map
+
     mapping = parse_channel_map(channel_map) if channel_map else None
     to_stdout = out is not None and str(out) == "-"
     target = sys.stdout if to_stdout else out
-    res = export_log(log, to, target, dbc=dbc, decoded=decoded, channel_map=mapping)
+    fmt = ExportFormat(to.value)
+    res = export_log(log, fmt, target, dbc=dbc, decoded=decoded, channel_map=mapping)
     if res.summary is not None and not res.summary.in_order:
         err_console.print(
             "[yellow]warning:[/] the log's stamps are not in order; frames written in log order"

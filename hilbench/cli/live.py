@@ -17,7 +17,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console, ConsoleOptions, Group, RenderableType, RenderResult
@@ -31,10 +31,10 @@ from rich.text import Text
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
 from hilbench.errors import HilbenchError, ScenarioError
-from hilbench.nodes.context import BenchContext
-from hilbench.scenario import load_scenario
-from hilbench.sim.runner import build_codec
-from hilbench.tools.live import LiveMonitor, LiveSnapshot
+
+if TYPE_CHECKING:
+    from hilbench.nodes.context import BenchContext
+    from hilbench.tools.live import LiveMonitor, LiveSnapshot
 
 __all__ = ["LiveView", "live_view", "render", "watch"]
 
@@ -410,6 +410,10 @@ def watch(
 
     Follows RUN_DIR/bus.log until the plant's STOP tick (or Ctrl-C, or --idle-timeout).
     """
+    from hilbench.scenario import load_scenario
+    from hilbench.sim.runner import build_codec
+    from hilbench.tools.live import LiveMonitor
+
     scn_path = scenario if scenario is not None else run_dir / "scenario.yaml"
     if not scn_path.is_file():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")

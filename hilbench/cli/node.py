@@ -10,11 +10,8 @@ from typing import Annotated, Any
 
 import typer
 
-from hilbench.bus.factory import open_bus
-from hilbench.cli.common import ScenarioArg, err_console, guarded
+from hilbench.cli.common import NODE_ROLES, ScenarioArg, err_console, guarded
 from hilbench.errors import ConfigError, HilbenchError
-from hilbench.nodes.launcher import ROLES, make_node, node_stats, resolve_interface
-from hilbench.scenario import load_scenario
 
 __all__ = ["ChannelOpt", "InterfaceOpt", "node"]
 
@@ -29,7 +26,7 @@ ChannelOpt = Annotated[str, typer.Option("--channel", "-c", help="CAN channel (v
 
 @guarded
 def node(
-    role: Annotated[str, typer.Argument(help=f"One of: {', '.join(ROLES)}.")],
+    role: Annotated[str, typer.Argument(help=f"One of: {', '.join(NODE_ROLES)}.")],
     scenario: ScenarioArg,
     *,
     interface: InterfaceOpt = "auto",
@@ -53,6 +50,10 @@ def node(
     Start the vcu, gateway and recorder first; the plant starts the run. Prints READY when its
     bus is open.
     """
+    from hilbench.bus.factory import open_bus
+    from hilbench.nodes.launcher import ROLES, make_node, node_stats, resolve_interface
+    from hilbench.scenario import load_scenario
+
     if role not in ROLES:
         raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
     scn = load_scenario(scenario)

@@ -11,9 +11,6 @@ import typer
 from hilbench.cli.common import JsonOpt, QuietOpt, console, guarded
 from hilbench.cli.sim import metrics_table
 from hilbench.errors import ScenarioError
-from hilbench.metrics import write_metrics_json
-from hilbench.nodes.finalize import decode_run
-from hilbench.scenario import load_scenario
 
 __all__ = ["replay"]
 
@@ -44,6 +41,10 @@ def replay(
     The track and vehicle for the metrics come from the scenario; the VCU's own account
     (vcu.csv beside the log, if present) adds the horizon and solver times.
     """
+    from hilbench.metrics import write_metrics_json
+    from hilbench.nodes.finalize import decode_run
+    from hilbench.scenario import load_scenario
+
     scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"
     if not scn_path.exists():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")

@@ -12,10 +12,6 @@ from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt,
 from hilbench.cli.live import live_view
 from hilbench.cli.node import ChannelOpt, InterfaceOpt
 from hilbench.cli.sim import metrics_table
-from hilbench.nodes import resolve_interface, run_bench
-from hilbench.scenario import load_scenario
-from hilbench.sim.runner import build_codec
-from hilbench.tools.live import LiveMonitor
 
 __all__ = ["run"]
 
@@ -38,6 +34,11 @@ def run(
     view (simulated time, speed, lateral error, delays, latch overwrites, frame rates, deadline
     misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """
+    from hilbench.nodes import resolve_interface, run_bench
+    from hilbench.scenario import load_scenario
+    from hilbench.sim.runner import build_codec
+    from hilbench.tools.live import LiveMonitor
+
     overrides: dict[str, object] = {} if seed is None else {"seed": seed}
     scn = load_scenario(scenario, overrides=overrides)
     iface = scn.bus.interface if interface == "auto" else interface

@@ -9,7 +9,6 @@ import typer
 
 from hilbench.cli.common import guarded
 from hilbench.errors import ConfigError
-from hilbench.tools.schema import scenario_schema_text
 
 __all__ = ["schema"]
 
@@ -21,6 +20,8 @@ SchemaOutOpt = Annotated[
 @guarded
 def schema(*, out: SchemaOutOpt = None) -> None:
     """Print the JSON schema of the scenario model (sorted keys; for editors and CI checks)."""
+    from hilbench.tools.schema import scenario_schema_text
+
     text = scenario_schema_text()
     if out is None or str(out) == "-":
         typer.echo(text, nl=False)

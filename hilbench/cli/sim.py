@@ -4,20 +4,22 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
-from hilbench.scenario import load_scenario
-from hilbench.sim.runner import simulate
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 __all__ = ["metrics_table", "sim"]
 
 
 def metrics_table(m: dict[str, object], title: str) -> Table:
     """The short summary table every run prints."""
+    from rich.table import Table
+
     t = Table(title=title, show_header=True, header_style="bold")
     t.add_column("metric")
     t.add_column("mean", justify="right")
@@ -72,6 +74,11 @@ def sim(
     ),
 ) -> None:
     """Run SCENARIO in one process (no bus) and write metrics.json, trace.csv, scenario.yaml."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from hilbench.scenario import load_scenario
+    from hilbench.sim.runner import simulate
+
     overrides = {} if seed is None else {"seed": seed}
     scn = load_scenario(scenario, overrides=overrides)
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-sim-{scn.seed}"

@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.table import Table
 
 from hilbench.cli.common import OutOpt, QuietOpt, console, guarded
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
-from hilbench.experiments.executors import make_executor
-from hilbench.experiments.results import key_metrics
-from hilbench.experiments.sweep import SweepResult, expand_sweep, load_sweep, run_sweep
-from hilbench.experiments.tasks import RunRecord, run_sim_task
+
+if TYPE_CHECKING:
+    from rich.table import Table
+
+    from hilbench.experiments.sweep import SweepResult
+    from hilbench.experiments.tasks import RunRecord
 
 __all__ = ["sweep", "sweep_table"]
 
@@ -28,6 +29,10 @@ _SHOWN = (
 
 def sweep_table(res: SweepResult) -> Table:
     """One row per run: the swept values and the key metrics."""
+    from rich.table import Table
+
+    from hilbench.experiments.results import key_metrics
+
     t = Table(title=f"sweep {res.sweep}", header_style="bold")
     t.add_column("run", justify="right")
     t.add_column("seed", justify="right")
@@ -65,6 +70,10 @@ def sweep(
     quiet: QuietOpt = False,
 ) -> None:
     """Run every point of SWEEP.yaml; write results.json/.csv (one row per run) and a report."""
+    from hilbench.experiments.executors import make_executor
+    from hilbench.experiments.sweep import expand_sweep, load_sweep, run_sweep
+    from hilbench.experiments.tasks import run_sim_task
+
     spec = load_sweep(sweep_file)
     name = spec.name or sweep_file.stem
     out_dir = out if out is not None else Path("runs") / f"sweep-{name}"

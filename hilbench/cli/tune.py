@@ -4,25 +4,25 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.table import Table
 
 from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
 from hilbench.errors import ConfigError
-from hilbench.experiments.executors import make_executor
-from hilbench.experiments.pso import PsoSettings, PsoState
-from hilbench.experiments.tasks import RunRecord, run_sim_task
-from hilbench.experiments.tune import COEFFS, PAPER_PSO, TuneSettings, run_tune, tuned_yaml
-from hilbench.metrics import round_floats
-from hilbench.scenario import load_scenario
+
+if TYPE_CHECKING:
+    from hilbench.experiments.pso import PsoSettings, PsoState
+    from hilbench.experiments.tasks import RunRecord
 
 __all__ = ["tune"]
 
 
 def _pso(paper: bool, iterations: int | None, particles: int | None, seed: int) -> PsoSettings:
+    from hilbench.experiments.pso import PsoSettings
+    from hilbench.experiments.tune import PAPER_PSO
+
     base = PAPER_PSO if paper else PsoSettings()
     return PsoSettings(
         particles=particles if particles is not None else base.particles,
@@ -79,6 +79,14 @@ def tune(
     quiet: QuietOpt = False,
 ) -> None:
     """Tune k1, b1, k2, b2, k3, b3 of Eq. 8 by PSO; write OUT/tuned.yaml and a report."""
+    from rich.table import Table
+
+    from hilbench.experiments.executors import make_executor
+    from hilbench.experiments.tasks import run_sim_task
+    from hilbench.experiments.tune import COEFFS, TuneSettings, run_tune, tuned_yaml
+    from hilbench.metrics import round_floats
+    from hilbench.scenario import load_scenario
+
     scn = load_scenario(scenario)
     kind = controller or scn.controller.kind
     if time_mode not in ("np", "wall"):

@@ -4,20 +4,23 @@ from __future__ import annotations
 
 import typer
 
-from hilbench.bus.netns import vcan_up
-from hilbench.cli.common import console, err_console
+from hilbench.cli.common import LightGroup, console, err_console
 from hilbench.cli.node import ChannelOpt
 
 __all__ = ["vcan_app"]
 
 vcan_app = typer.Typer(
-    help="Virtual CAN interfaces (vcan0) for the socketcan bus.", no_args_is_help=True
+    cls=LightGroup,
+    help="Virtual CAN interfaces (vcan0) for the socketcan bus.",
+    no_args_is_help=True,
 )
 
 
 @vcan_app.command("up")
 def up(*, channel: ChannelOpt = "vcan0") -> None:
     """Create CHANNEL (type vcan, CAN FD mtu 72) and bring it up; say why not when refused."""
+    from hilbench.bus.netns import vcan_up
+
     res = vcan_up(channel)
     if res.ok:
         console.print(f"[green]{res.reason}[/]")
