@@ -49,7 +49,7 @@ from hilbench.control import qp as qp_module
 from hilbench.control.base import ControlOutput
 from hilbench.control.horizon import adaptive_horizon
 from hilbench.control.model import continuous_jacobian, discretise
-from hilbench.control.prediction import predict
+from hilbench.control.prediction import predict_stacked
 from hilbench.control.predictive import PredictiveController
 from hilbench.control.qp import DenseQp, QpResult
 from hilbench.delay.types import DelayFeedback
@@ -370,6 +370,7 @@ BUCKETS = (
     "OSQP update (data + KKT refactorisation)",
     "OSQP solve (ADMM iterations)",
     "QP gather (dense -> CSC values)",
+    "DAQP (bounds, data update, solve)",
     "cost, scaling, bookkeeping (rest)",
 )
 
@@ -430,7 +431,8 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
     ctrl = fresh_controller(scn)
     ctrl.track = _TimedTrack(ctrl.track, timers)
     est = ctrl.estimator
-    est.update = timers.wrap("delay estimator", est.update)  # type: ignore[method-assign]
+    for name in ("update", "bound_steps", "network_delay_bound_s"):
+        setattr(est, name, timers.wrap("delay estimator", getattr(est, name)))
     ctrl._input_models = timers.wrap(  # type: ignore[method-assign]
         "input models (Gamma_i, Eq. 13-14)", ctrl._input_models
     )
@@ -441,15 +443,17 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
     lin = "linearise + ZOH (Eq. 1-2)"
     osqp_update, osqp_solve = osqp.OSQP.update, osqp.OSQP.solve
     qp_solve = DenseQp.solve
+    daqp_solve = qp_module.DaqpQp.solve
     total = 0.0
     with (
         _patched(pm, "adaptive_horizon", timers.wrap("horizon (Eq. 8)", adaptive_horizon)),
         _patched(pm, "continuous_jacobian", timers.wrap(lin, continuous_jacobian)),
         _patched(pm, "discretise", timers.wrap(lin, discretise)),
-        _patched(pm, "predict", timers.wrap("prediction (Eq. 10-12)", predict)),
+        _patched(pm, "predict_stacked", timers.wrap("prediction (Eq. 10-12)", predict_stacked)),
         _patched(osqp.OSQP, "update", timers.wrap(BUCKETS[7], osqp_update)),
         _patched(osqp.OSQP, "solve", timers.wrap(BUCKETS[8], osqp_solve)),
         _patched(DenseQp, "solve", timers.wrap(BUCKETS[9], qp_solve)),
+        _patched(qp_module.DaqpQp, "solve", timers.wrap(BUCKETS[10], daqp_solve)),
     ):
         for state, fb in rec.inputs:
             t0 = time.thread_time()
@@ -459,7 +463,7 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
     # DenseQp.solve contains the two OSQP calls; curvature lookups sit inside the horizon
     # bucket's caller (step), not inside adaptive_horizon, so no other nesting
     t[BUCKETS[9]] -= t[BUCKETS[7]] + t[BUCKETS[8]]
-    t[BUCKETS[10]] = total - sum(v for k, v in t.items() if k != BUCKETS[10])
+    t[BUCKETS[11]] = total - sum(v for k, v in t.items() if k != BUCKETS[11])
     n = max(1, len(rec.inputs))
     iters = max(1, sum(rec.iterations))
     prof = cProfile.Profile()
@@ -513,13 +517,16 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 def format_profile(row: dict[str, Any]) -> str:
     prof = row["profile"]
+    per_it = prof["osqp_us_per_iteration"]
+    osqp = f", OSQP {per_it:.1f} us/iteration" if per_it > 0 else ""
     lines = [
         f"profile {row['scenario']} {row['controller']} Np {row['np']} "
-        f"({prof['steps']} steps, mean CPU {prof['mean_step_ms']:.3f} ms/step, "
-        f"OSQP {prof['osqp_us_per_iteration']:.1f} us/iteration)"
+        f"({prof['steps']} steps, mean CPU {prof['mean_step_ms']:.3f} ms/step{osqp})"
     ]
     for k in BUCKETS:
         ms = prof["buckets_ms_per_step"][k]
+        if ms == 0.0:
+            continue  # the other solver's buckets
         lines.append(f"  {k:<42} {ms:>8.3f} ms {100 * prof['share'][k]:>6.1f} %")
     return "\n".join(lines)
 

@@ -195,6 +195,7 @@ class CompareConfig:
     reps: int = 1
     steps: int | None = None
     tol_rad: float = DEFAULT_TOL_RAD
+    solver: str = "osqp"  # hilbench's QP backend in the timed passes
 
 
 def compare(cfg: CompareConfig) -> dict[str, Any]:
@@ -215,7 +216,8 @@ def compare(cfg: CompareConfig) -> dict[str, Any]:
     u_dm = np.zeros(n)
     hil_failures = 0
     for _ in range(cfg.reps):
-        ctrl = bc.fresh_controller(scn)
+        with bc.qp_backend(cfg.solver):
+            ctrl = bc.fresh_controller(scn)
         ref = DoMpcReference(bc.fresh_controller(scn), scn.controller.np, scn.controller.nc)
         hw, hc, dw, dc = (np.empty(n, dtype=np.int64) for _ in range(4))
         for i, ((state, fb), last, delta) in enumerate(
@@ -245,6 +247,7 @@ def compare(cfg: CompareConfig) -> dict[str, Any]:
     du_max = bc.fresh_controller(scn).du_max
     return {
         "scenario": cfg.scenario,
+        "solver": cfg.solver,
         "np": scn.controller.np,
         "nc": scn.controller.nc,
         "steps": n,
@@ -335,16 +338,34 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reps", type=int, default=1, help="interleaved passes per configuration")
     p.add_argument("--steps", type=int, default=None, help="cap the run length (periods)")
     p.add_argument("--tol", type=float, default=DEFAULT_TOL_RAD, help="max |u0| difference, rad")
+    p.add_argument(
+        "--solver",
+        choices=bc.SOLVERS,
+        default="osqp",
+        help="hilbench's QP backend in the timed passes (the tight check stays OSQP)",
+    )
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     rows = [
-        compare(CompareConfig(scenario=s, np=n, reps=args.reps, steps=args.steps, tol_rad=args.tol))
+        compare(
+            CompareConfig(
+                scenario=s,
+                np=n,
+                reps=args.reps,
+                steps=args.steps,
+                tol_rad=args.tol,
+                solver=args.solver,
+            )
+        )
         for s in args.scenarios
         for n in args.nps
     ]
     ver = versions()
-    print(f"do-mpc {ver['do_mpc']}, CasADi {ver['casadi']} (IPOPT, MUMPS); times in ms per step")
+    print(
+        f"do-mpc {ver['do_mpc']}, CasADi {ver['casadi']} (IPOPT, MUMPS); hilbench QP: "
+        f"{args.solver}; times in ms per step"
+    )
     print(format_table(rows))
     print(f"\n{len(rows)} configurations in {time.perf_counter() - t0:.0f} s")
     if args.json is not None:

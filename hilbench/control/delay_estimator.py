@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
@@ -72,8 +73,15 @@ class DelayEstimator:
         lo, hi = self.cfg.floor_steps, self.cfg.ceiling_steps
         if not self._ages:
             return lo
-        cum = np.cumsum(self._counts)
-        q = int(np.searchsorted(cum, self.cfg.quantile * cum[-1] - 1e-9))
+        # the first age whose cumulative count reaches the quantile (searchsorted, left)
+        target = self.cfg.quantile * len(self._ages) - 1e-9
+        q, acc = 0, 0
+        for q, count in enumerate(self._counts.tolist()):  # noqa: B007 (q is the result)
+            acc += count
+            if acc >= target:
+                break
+        else:
+            q += 1
         return min(max(q, lo), hi)
 
     def age_weights(self, bound: int) -> npt.NDArray[np.float64]:
@@ -98,4 +106,25 @@ class DelayEstimator:
         """Upper quantile of the recovered network delays in the window, s (Eq. 8's tau)."""
         if not self._net:
             return self.cfg.floor_steps * self.ts
-        return float(np.quantile(np.fromiter(self._net, float), self.cfg.quantile))
+        return _quantile_linear(self._net, self.cfg.quantile)
+
+
+def _quantile_linear(values: Iterable[float], q: float) -> float:
+    """``numpy.quantile(values, q)`` (method "linear"), bit for bit, without numpy's overhead.
+
+    With the sorted values v_0..v_{n-1}: h = (n - 1) q, i = floor(h), g = h - i, and
+    v_i + (v_{i+1} - v_i) g, evaluated as v_{i+1} - (v_{i+1} - v_i)(1 - g) when g >= 0.5
+    (numpy's ``_lerp``, which is exact at both ends).  NaN in the window gives NaN.
+    """
+    v = sorted(values)
+    n = len(v)
+    if math.isnan(sum(v)):  # a NaN (or +inf and -inf) in the window
+        return math.nan
+    h = (n - 1) * q
+    if h >= n - 1:
+        return float(v[-1])
+    i = math.floor(h)
+    g = h - i
+    a, b = v[i], v[i + 1]
+    diff = b - a
+    return float(b - diff * (1 - g)) if g >= 0.5 else float(a + diff * g)

@@ -37,6 +37,7 @@ __all__ = [
     "DiscreteModel",
     "ModelParams",
     "continuous_jacobian",
+    "delayed_input_gammas",
     "discretise",
     "expm",
     "input_gamma",
@@ -78,17 +79,24 @@ def expm(m: FloatArray) -> FloatArray:
     For the small generators of this model (|A Ts| ~ 0.2) it agrees with scipy's Pade
     ``expm`` to ~1e-15 relative and costs ~15 us instead of ~500 us.
     """
-    norm = float(np.max(np.sum(np.abs(m), axis=1)))
+    norm = float(np.abs(m).sum(axis=1).max())
     s = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
     a = m / (2.0**s)
     n = a.shape[0]
-    out = np.eye(n) + a
-    term = a
+    # terms[k] = a^k / k!, built as (terms[k-1] a) / k; their sum over k taken in order
+    # (an axis-0 reduction adds the terms one after the other: I + a + a^2/2 + ...)
+    terms = np.empty((13, n, n))
+    terms[0] = np.eye(n)
+    terms[1] = a
+    buf = np.empty_like(a)
+    mm, div = np.matmul, np.divide
     for k in range(2, 13):
-        term = term @ a / k
-        out = out + term
+        mm(terms[k - 1], a, out=buf)
+        div(buf, k, out=terms[k])
+    out: FloatArray = terms.sum(axis=0)
     for _ in range(s):
-        out = out @ out
+        mm(out, out, out=buf)
+        out, buf = buf, out
     return out
 
 
@@ -163,3 +171,38 @@ def input_gamma(a: FloatArray, b: FloatArray, theta: float, order: int | None) -
         term = (a @ term) * theta / (n + 1)
         total += term
     return total
+
+
+_EYE6 = np.eye(NX)
+_EYE6.setflags(write=False)
+
+
+def delayed_input_gammas(
+    a: FloatArray, b: FloatArray, thetas: list[float], rests: list[float], order: int
+) -> FloatArray:
+    """Rows e^{A rest_i} Gamma(theta_i) (Eq. 13-14) for several ages at once, (n, NX).
+
+    Per age the same floating-point operations as ``E(rest) @ input_gamma(a, b, theta,
+    order)`` with E(t) = sum_{k=0}^{h+1} (A t)^k / k! accumulated term by term (term_k =
+    term_{k-1} A (t / k), E(t) = I for t <= 0): the Taylor terms of all ages advance together
+    as a stack of 6 x 6 products.
+    """
+    n = len(thetas)
+    th = np.array(thetas)[:, None]
+    # Gamma(theta) = sum_{k=0}^{h} A^k theta^{k+1} / (k+1)! B  (input_gamma)
+    term = b * th  # (n, NX)
+    total = term.copy()
+    for k in range(1, order + 1):
+        term = (a @ term[:, :, None])[:, :, 0] * th / (k + 1)
+        total += term
+    # e^{A rest}: Taylor series of order h + 1
+    rs = np.array(rests)[:, None, None]
+    out = _EYE6[None]
+    term_m = out
+    for k in range(1, order + 2):
+        term_m = term_m @ a * (rs / k)
+        out = out + term_m
+    if any(r <= 0 for r in rests):
+        out = np.array(np.broadcast_to(out, (n, NX, NX)))
+        out[[i for i, r in enumerate(rests) if r <= 0]] = _EYE6
+    return np.asarray((out @ total[:, :, None])[:, :, 0], dtype=np.float64)

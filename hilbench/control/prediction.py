@@ -15,6 +15,9 @@ u(j) = u(-1) + sum_{l<=min(j,Nc-1)} du_l.
 
 ``predict`` returns every predicted state as an affine function of z:
 x(j) = x0[j] + xz[j] @ z[:Nc] for j = 0..Np, and the applied input u_bar(j) likewise.
+``predict_stacked`` is the same computation for M input models of one depth D at once, in the
+layout the controller consumes: column block m of width 1 + Nc holds model m's constant part
+(column 0) and its Nc gradient columns.
 """
 
 from __future__ import annotations
@@ -27,9 +30,10 @@ import numpy.typing as npt
 
 from hilbench.control.model import NX, DiscreteModel
 
-__all__ = ["InputModel", "Prediction", "predict"]
+__all__ = ["InputModel", "Prediction", "StackedPrediction", "predict", "predict_stacked"]
 
 FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.intp]
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,6 +56,29 @@ class Prediction:
     uz: FloatArray  # (Np, Nc)
 
 
+@dataclass(frozen=True, slots=True)
+class StackedPrediction:
+    """M models' predictions side by side; block m is columns m (1+Nc) .. (m+1)(1+Nc) - 1.
+
+    ``xs[j, :, m*(1+Nc)]`` is x0[j] of model m and ``xs[j, :, m*(1+Nc)+1+l]`` its xz[j, :, l]
+    (j = 0..Np); ``us[j]`` holds u0[j] and uz[j, :] of each model the same way (j = 0..Np-1).
+    """
+
+    xs: FloatArray  # (Np+1, NX, M (1+Nc))
+    us: FloatArray  # (Np, M (1+Nc))
+    models: int
+    nc: int
+
+
+@functools.lru_cache(maxsize=256)
+def _cumulative_index(np_: int, nc: int, n_rows: int) -> IntArray:
+    """Row of ``ext`` (cumulative sums with a leading zero row) for each (j, l)."""
+    jl = np.arange(np_)[:, None] - np.arange(nc)[None, :]
+    idx = np.asarray(np.clip(jl, -1, n_rows - 1) + 1, dtype=np.intp)
+    idx.setflags(write=False)
+    return idx
+
+
 def _cumulative(rows: FloatArray, np_: int, nc: int) -> FloatArray:
     """out[j, l] = sum_{i=0}^{j-l} rows[i] for 0 <= j-l, else 0; shape (Np, Nc, *rows.shape[1:])."""
     cum = np.cumsum(rows, axis=0)
@@ -60,30 +87,76 @@ def _cumulative(rows: FloatArray, np_: int, nc: int) -> FloatArray:
 
 
 @functools.lru_cache(maxsize=256)
-def _cumulative_index(np_: int, nc: int, n_rows: int) -> npt.NDArray[np.intp]:
-    """Row of ``ext`` (cumulative sums with a leading zero row) for each (j, l)."""
-    jl = np.arange(np_)[:, None] - np.arange(nc)[None, :]
-    idx = np.asarray(np.clip(jl, -1, n_rows - 1) + 1, dtype=np.intp)
-    idx.setflags(write=False)
-    return idx
+def _drive_index(np_: int, nc: int, nm: int, d1: int) -> IntArray:
+    """Where each entry of the (Np, NX+1, M (1+Nc)) drive array comes from (see below).
+
+    The source vector is [0, cgw.ravel(), known.ravel()] with cgw (M, D+1, NX+1) the
+    cumulative sums over age of [Gamma_i, w_i] and known (K+1, M, NX+1) the constant input
+    parts of periods 0..K-1 and of every later period (K = min(Np, D+1)).  Row NX of the
+    drive array is the applied input u_bar, rows 0..NX-1 the state drive.
+    """
+    w1 = NX + 1
+    k = min(np_, d1)
+    off_k = 1 + nm * d1 * w1
+    j = np.arange(np_)[:, None, None, None]  # period
+    r = np.arange(w1)[None, :, None, None]  # state row (NX: the input)
+    m = np.arange(nm)[None, None, :, None]  # model
+    c = np.arange(1 + nc)[None, None, None, :]  # 0: constant part, 1 + l: move l
+    jl = j - (c - 1)
+    grad = np.where(jl < 0, 0, 1 + (m * d1 + np.minimum(jl, d1 - 1)) * w1 + r)
+    const = off_k + (np.minimum(j, k) * nm + m) * w1 + r
+    idx = np.where(c == 0, const, grad).reshape(np_, w1, nm * (1 + nc))
+    out = np.ascontiguousarray(idx, dtype=np.intp)
+    out.setflags(write=False)
+    return out
 
 
-def _known_input(inp: InputModel, past: FloatArray, np_: int) -> tuple[FloatArray, FloatArray]:
-    """Constant part of the applied input in each period (Gamma-weighted and plain)."""
-    d = inp.depth
-    g, w = inp.gammas, inp.weights
-    k = min(np_, d + 1)
-    known_g = np.empty((np_, NX))
-    known_u = np.empty(np_)
+def predict_stacked(
+    model: DiscreteModel,
+    gammas: FloatArray,
+    weights: FloatArray,
+    x0: FloatArray,
+    past: FloatArray,
+    np_: int,
+    nc: int,
+) -> StackedPrediction:
+    """Affine predictions of M input models of one depth D (one shared recursion).
+
+    ``gammas`` (M, D+1, NX) and ``weights`` (M, D+1) are the models' Gamma_i and age weights;
+    ``past[i]`` is u(-1-i), i = 0..D.  The constant input part of period j is
+    u_known(j) = sum_{i<=j} g_i u(-1) + sum_{i>j} g_i u(j-i) (ages i <= j are commands computed
+    now, whose constant part is u(-1)), the gradient part the cumulative sum of Gamma over the
+    moves already made.  Gamma and w are handled together as NX+1 columns, and the drive of
+    every period is gathered with one precomputed index.  The state recursion
+    x(j+1) = Ad x(j) + drive(j) advances all M (1+Nc) columns with one 6 x 6 matrix product
+    per period, into preallocated rows.
+    """
+    nm, d1 = weights.shape
+    d = d1 - 1
+    width = 1 + nc
     last = past[0]
-    cg, cw = np.cumsum(g, axis=0), np.cumsum(w)  # cg[j] = sum of g[:j+1] (same order)
+    gw = np.concatenate([gammas, weights[:, :, None]], axis=2)  # (M, D+1, NX+1)
+    cgw = np.cumsum(gw, axis=1)  # cgw[m, j] = sum of gw[m, :j+1] (sequential order)
+    k = min(np_, d1)
+    known = np.empty((k + 1, nm, NX + 1))
     for j in range(k):
         # ages i <= j are future commands (constant part u(-1)); ages i > j are past[i-j-1]
-        known_g[j] = cg[j] * last + past[: d - j] @ g[j + 1 :]
-        known_u[j] = cw[j] * last + past[: d - j] @ w[j + 1 :]
-    known_g[k:] = cg[-1] * last
-    known_u[k:] = cw[-1] * last
-    return known_g, known_u
+        known[j] = cgw[:, j] * last + past[: d - j] @ gw[:, j + 1 :]
+    known[k] = cgw[:, -1] * last  # every period from K on
+    known[:, :, :NX] += model.cd
+    src = np.concatenate(([0.0], cgw.ravel(), known.ravel()))
+    both = src.take(_drive_index(np_, nc, nm, d1))  # (Np, NX+1, M (1+Nc))
+    xs = np.empty((np_ + 1, NX, nm * width))
+    xs[0] = 0.0
+    xs[0, :, 0::width] = x0[:, None]
+    ad = model.ad
+    mm, add = np.matmul, np.add
+    rows = list(xs)
+    buf = np.empty((NX, nm * width))
+    for j, drive in enumerate(both[:, :NX]):
+        mm(ad, rows[j], out=buf)
+        add(buf, drive, out=rows[j + 1])
+    return StackedPrediction(xs=xs, us=both[:, NX], models=nm, nc=nc)
 
 
 def predict(
@@ -96,34 +169,26 @@ def predict(
 ) -> list[Prediction]:
     """Affine predictions over ``np_`` periods for each input model (one shared recursion).
 
-    ``past[i]`` is u(-1-i), i = 0..D.  All models share the linearisation, so their state
-    recursions are stacked column-wise and advanced by one matrix product per period.
+    ``past[i]`` is u(-1-i), i = 0..D.  Models of different depth are zero-padded to the
+    deepest (a zero Gamma and weight for an age changes nothing); see ``predict_stacked``.
     """
+    d1 = max(inp.weights.size for inp in inputs)
     nm = len(inputs)
-    width = 1 + nc
-    drive = np.empty((np_, NX, nm * width))
-    uks: list[FloatArray] = []
-    uzs: list[FloatArray] = []
+    gammas = np.zeros((nm, d1, NX))
+    weights = np.zeros((nm, d1))
     for m, inp in enumerate(inputs):
-        kg, ku = _known_input(inp, past, np_)
-        drive[:, :, m * width] = kg + model.cd
-        drive[:, :, m * width + 1 : (m + 1) * width] = _cumulative(inp.gammas, np_, nc).transpose(
-            0, 2, 1
-        )
-        uks.append(ku)
-        uzs.append(_cumulative(inp.weights, np_, nc))
-    xs = np.empty((np_ + 1, NX, nm * width))
-    xs[0] = 0.0
-    xs[0, :, 0::width] = x0[:, None]
-    ad = model.ad
-    for j in range(np_):
-        xs[j + 1] = ad @ xs[j] + drive[j]
+        gammas[m, : inp.weights.size] = inp.gammas
+        weights[m, : inp.weights.size] = inp.weights
+    padded = np.zeros(max(d1 + 1, past.size))
+    padded[: past.size] = past
+    sp = predict_stacked(model, gammas, weights, x0, padded, np_, nc)
+    width = 1 + nc
     return [
         Prediction(
-            x0=xs[:, :, m * width],
-            xz=xs[:, :, m * width + 1 : (m + 1) * width],
-            u0=uks[m],
-            uz=uzs[m],
+            x0=sp.xs[:, :, m * width],
+            xz=sp.xs[:, :, m * width + 1 : (m + 1) * width],
+            u0=sp.us[:, m * width],
+            uz=sp.us[:, m * width + 1 : (m + 1) * width],
         )
         for m in range(nm)
     ]

@@ -10,6 +10,11 @@ All four solve the condensed QP of Eq. 17-18 with OSQP:
 with outputs y = [psi, Y] and the prediction of ``hilbench.control.prediction``.  They differ in
 the horizon (fixed, or Eq. 8 adaptive) and in the input model (delay-free; one fixed delay; the
 uncertain model built from the observed delays).  See docs/modelling.md for the reconstruction.
+
+Speed (docs/benchmarks.md): everything that depends only on the problem shape (Np, Nc, D,
+number of input models) is built once and cached (``_Shape``); a step evaluates the same
+floating-point operations in the same order as the straightforward formulation, so OSQP sees
+bit-identical data, but with a few dozen numpy calls instead of a few hundred.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -34,10 +39,10 @@ from hilbench.control.model import (
     DiscreteModel,
     ModelParams,
     continuous_jacobian,
+    delayed_input_gammas,
     discretise,
-    input_gamma,
 )
-from hilbench.control.prediction import InputModel, Prediction, predict
+from hilbench.control.prediction import InputModel, StackedPrediction, predict_stacked
 from hilbench.control.qp import DaqpQp, DenseQp, QpSolver
 from hilbench.delay.types import DelayFeedback
 from hilbench.scenario.model import ControllerConfig
@@ -47,9 +52,11 @@ from hilbench.vehicle.state import VehicleState
 __all__ = ["DelayModel", "PredictiveController", "Strategy"]
 
 FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.intp]
 DelayModel = Literal["none", "fixed", "uncertain"]
 G = 9.81
 _SOLVERS: dict[str, type[DenseQp] | type[DaqpQp]] = {"osqp": DenseQp, "daqp": DaqpQp}
+_PSI_Y = slice(IDX_PSI, IDX_Y + 1, IDX_Y - IDX_PSI)  # rows psi and Y, as a basic slice
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +66,47 @@ class Strategy:
     adaptive_horizon: bool
     delay_model: DelayModel
     hard_constraints: bool
+
+
+class _Reference(Protocol):
+    """Optional track method ``reference(x) -> (y, heading, curvature)``: the three lookups of
+    ``Track`` in one evaluation (arrays of x's shape).  Used when the track has it."""
+
+    def __call__(self, x: FloatArray, /) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+
+
+@dataclass(frozen=True, slots=True)
+class _Refs:
+    """Reference heading and y at x + vg Ts j, j = 1..n (n >= Np)."""
+
+    heading: FloatArray
+    y: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class _Shape:
+    """Constant arrays of one problem shape (Np, Nc, models M, hard limits on/off).
+
+    Rows of the constraint matrix: du bounds (Nc), u bounds (Nc), slack bounds (2), then L
+    limits (the soft a_y of model 0; with hard limits beta, alpha_f, alpha_r of each model),
+    each as K rows ``cz du - slack <= bound - c0`` and K rows ``cz du + slack >= -bound - c0``
+    at the K constraint points.
+    """
+
+    np_: int
+    nc: int
+    n_soft: int  # 2 K
+    n_hard: int  # 2 K (L - 1)
+    a: FloatArray  # constant entries of the constraint matrix (read-only)
+    lo: FloatArray  # constant entries of the lower bounds (read-only)
+    hi: FloatArray  # constant entries of the upper bounds (read-only)
+    bounds: FloatArray  # (L, 1) limit of each limit row block
+    neg_bounds: FloatArray  # (L, 1) its negation
+    rows_x: IntArray  # (K,) rows of xs at the constraint points (j = pts + 1)
+    rows_u: IntArray  # (K,) rows of us: the input applied after x(j)
+    steps: FloatArray  # (Np,) 1, 2, ..., Np
+    qw: FloatArray  # (2 Np,) output weights q_yaw, q_y, q_yaw, ...
+    r_eye: FloatArray  # (Nc, Nc) r_du * I
 
 
 class PredictiveController:
@@ -88,8 +136,9 @@ class PredictiveController:
         self.alpha_max = math.radians(cfg.constraints.tyre_slip_max_deg)
         self.estimator = DelayEstimator(ts, cfg.delay_estimator)
         self._qps: dict[tuple[int, int, int, int], QpSolver] = {}
-        self._pts: dict[int, npt.NDArray[np.intp]] = {}
-        self._static: dict[tuple[int, int, int], FloatArray] = {}
+        self._pts: dict[int, IntArray] = {}
+        self._shapes: dict[tuple[int, int, int], _Shape] = {}
+        self._step_counts: dict[int, FloatArray] = {}
         self._failures = 0
         self._relaxations = 0
         self.reset()
@@ -112,7 +161,7 @@ class PredictiveController:
         """Steps whose hard state constraints had to be dropped to stay feasible."""
         return self._relaxations
 
-    def _points(self, np_: int) -> npt.NDArray[np.intp]:
+    def _points(self, np_: int) -> IntArray:
         """Prediction steps (0-based into j = 1..Np) where a_y and state limits are imposed.
 
         ``constraint_points`` of them: the first four steps, then evenly spread to Np (a
@@ -130,6 +179,70 @@ class PredictiveController:
             pts.setflags(write=False)
             self._pts[np_] = pts
         return pts
+
+    def _steps(self, n: int) -> FloatArray:
+        """1.0, 2.0, ..., n (cached, read-only)."""
+        steps = self._step_counts.get(n)
+        if steps is None:
+            steps = np.arange(1.0, n + 1.0)
+            steps.setflags(write=False)
+            self._step_counts[n] = steps
+        return steps
+
+    def _shape(self, np_: int, nc: int, models: int) -> _Shape:
+        """The cached constants of one problem shape (see ``_Shape``)."""
+        key = (np_, nc, models)
+        sh = self._shapes.get(key)
+        if sh is not None:
+            return sh
+        cfg = self.cfg
+        pts = self._points(np_)
+        k = pts.size
+        hard = self.strategy.hard_constraints
+        n_lim = 1 + (3 * models if hard else 0)
+        base = 2 * nc + 2
+        rows = base + 2 * k * n_lim
+        a = np.zeros((rows, nc + 2))
+        a[:nc, :nc] = np.eye(nc)
+        a[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc)))
+        a[2 * nc, nc] = a[2 * nc + 1, nc + 1] = 1.0
+        lo = np.empty(rows)
+        hi = np.empty(rows)
+        lo[:nc] = -self.du_max
+        hi[:nc] = self.du_max
+        lo[2 * nc : base] = 0.0
+        hi[2 * nc] = cfg.slack_max
+        hi[2 * nc + 1] = np.inf
+        for r in range(base, rows, 2 * k):
+            cols = slice(nc, nc + 2) if r == base else slice(nc + 1, nc + 2)
+            a[r : r + k, cols] = -1.0  # a_y: eps and eps_h; state limits: eps_h
+            a[r + k : r + 2 * k, cols] = 1.0
+            lo[r : r + k] = -np.inf
+            hi[r + k : r + 2 * k] = np.inf
+        per_model = [self.beta_max, self.alpha_max, self.alpha_max]
+        bounds = np.array([self.ay_max, *(per_model * (models if hard else 0))])[:, None]
+        qw = np.tile([cfg.q_yaw, cfg.q_y], np_)
+        arrays = [a, lo, hi, bounds, qw]
+        sh = _Shape(
+            np_=np_,
+            nc=nc,
+            n_soft=2 * k,
+            n_hard=2 * k * (n_lim - 1),
+            a=a,
+            lo=lo,
+            hi=hi,
+            bounds=bounds,
+            neg_bounds=-bounds,
+            rows_x=np.asarray(pts + 1, dtype=np.intp),
+            rows_u=np.asarray(np.minimum(pts + 1, np_ - 1), dtype=np.intp),
+            steps=self._steps(np_),
+            qw=qw,
+            r_eye=cfg.r_du * np.eye(nc),
+        )
+        for arr in (*arrays, sh.neg_bounds, sh.rows_x, sh.rows_u, sh.r_eye):
+            arr.setflags(write=False)
+        self._shapes[key] = sh
+        return sh
 
     def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> QpSolver:
         """The cached OSQP problem of one shape (z = [du_0..du_{Nc-1}, eps, eps_h])."""
@@ -157,25 +270,41 @@ class PredictiveController:
         t0 = time.perf_counter()
         est = self.estimator
         est.update(feedback)
-        bound = est.bound_steps() if self.strategy.delay_model == "uncertain" else 0
+        strategy = self.strategy
+        bound = est.bound_steps() if strategy.delay_model == "uncertain" else 0
         tau_s = est.network_delay_bound_s()
-        if self.strategy.adaptive_horizon:
+        track = self.track
+        # ground-frame speed along x: the references sit at x + vg Ts j (Eq. 10's Y_ref)
+        vg = state.vx * math.cos(state.psi) - state.vy * math.sin(state.psi)
+        reference = getattr(track, "reference", None)  # optional one-call lookup (_Reference)
+        refs: _Refs | None = None
+        if strategy.adaptive_horizon:
+            if reference is None:
+                curvature = float(track.curvature(state.x))
+            else:  # x itself and the points of the longest horizon, in one evaluation
+                n_max = self.cfg.horizon.np_max
+                xq = np.empty(n_max + 1)
+                xq[0] = state.x
+                xq[1:] = state.x + vg * self.ts * self._steps(n_max)
+                y_all, heading_all, curv_all = reference(xq)
+                refs = _Refs(heading=heading_all[1:], y=y_all[1:])
+                curvature = float(curv_all[0])
             np_, nc = adaptive_horizon(
-                self.cfg.horizon,
-                vx=state.vx,
-                curvature=float(self.track.curvature(state.x)),
-                tau_s=tau_s,
+                self.cfg.horizon, vx=state.vx, curvature=curvature, tau_s=tau_s
             )
         else:
             np_, nc = self.cfg.np, self.cfg.nc
         x = np.array([state.vy, state.vx, state.psi, state.r, state.y, state.x])
-        last = float(self._past[0])
+        past = self._past
+        last = float(past[0])
         a, b, c = continuous_jacobian(self.params, x, last)
         model = discretise(a, b, c, self.ts)
-        nominal, vertices = self._input_models(model, bound)
-        delta, status, failed = self._solve(model, nominal, vertices, x, np_, nc, state)
-        self._past[1:] = self._past[:-1].copy()
-        self._past[0] = delta
+        nominal, gammas, weights = self._input_models(model, bound)
+        delta, status, failed = self._solve(
+            model, gammas, weights, x, np_, nc, state, vg, refs, reference
+        )
+        past[1:] = past[:-1].copy()
+        past[0] = delta
         return ControlOutput(
             delta=delta,
             solve_s=time.perf_counter() - t0,
@@ -189,90 +318,118 @@ class PredictiveController:
 
     def _input_models(
         self, model: DiscreteModel, bound: int
-    ) -> tuple[InputModel, list[InputModel]]:
+    ) -> tuple[InputModel, FloatArray, FloatArray]:
+        """The nominal input model, and the stacked (M, D+1, NX) Gammas and (M, D+1) weights
+        of all models the prediction uses: the nominal one, then (UM-AMPC with hard limits)
+        the one-hot vertices at the smallest and largest age of positive weight."""
         kind = self.strategy.delay_model
         if kind == "none":
-            return InputModel(model.bd[None, :], np.ones(1)), []
-        if kind == "fixed":
-            d = self.estimator.median_age()
-            return _one_hot(model, d), []
-        w = self.estimator.age_weights(bound)
-        nominal = self._uncertain(model, w)
-        if not self.strategy.hard_constraints or bound == 0:
-            return nominal, []
-        nz = np.flatnonzero(w > 0)
-        lo, hi = int(nz[0]), int(nz[-1])
-        verts = [_one_hot(model, lo, depth=bound)]
-        if hi != lo:
-            verts.append(_one_hot(model, hi, depth=bound))
-        return nominal, verts
+            nominal = InputModel(model.bd[None, :], np.ones(1))
+        elif kind == "fixed":
+            nominal = _one_hot(model, self.estimator.median_age())
+        else:
+            w = self.estimator.age_weights(bound)
+            nominal = self._uncertain(model, w)
+            if self.strategy.hard_constraints and bound != 0:
+                nz = np.flatnonzero(w > 0)
+                lo, hi = int(nz[0]), int(nz[-1])
+                ages = [lo] if hi == lo else [lo, hi]
+                gammas = np.zeros((1 + len(ages), bound + 1, NX))
+                weights = np.zeros((1 + len(ages), bound + 1))
+                gammas[0] = nominal.gammas
+                weights[0] = nominal.weights
+                for m, age in enumerate(ages, start=1):
+                    gammas[m, age] = model.bd
+                    weights[m, age] = 1.0
+                return nominal, gammas, weights
+        return nominal, nominal.gammas[None], nominal.weights[None]
 
     def _uncertain(self, model: DiscreteModel, w: FloatArray) -> InputModel:
-        """Gamma_i for the age weights w (Eq. 13-14): older commands act first in the period."""
-        if np.max(w) > 1 - 1e-12:
-            return _one_hot(model, int(np.argmax(w)), depth=w.size - 1)
+        """Gamma_i for the age weights w (Eq. 13-14): older commands act first in the period.
+
+        The command of age i acts for theta_i = w_i Ts, after the older ones and followed by
+        the younger ones for ``rest_i``: Gamma_i = e^{A rest_i} Gamma(theta_i), both by their
+        truncated Taylor series, evaluated for all ages of positive weight at once (a stack
+        of 6 x 6 products per series term).
+        """
+        if w.max() > 1 - 1e-12:
+            return _one_hot(model, int(w.argmax()), depth=w.size - 1)
         h = self.cfg.taylor_order
         ts = self.ts
-        gam = np.zeros((w.size, NX))
+        ages: list[int] = []
+        thetas: list[float] = []
+        rests: list[float] = []
         start = 0.0
-        for i in range(w.size - 1, -1, -1):
-            theta = w[i] * ts
+        for i, wi in zip(range(w.size - 1, -1, -1), w.tolist()[::-1], strict=True):
+            theta = wi * ts
             if theta > 0:
-                rest = ts - start - theta
-                gam[i] = _expm_taylor(model.a, rest, h + 1) @ input_gamma(
-                    model.a, model.b, theta, h
-                )
+                ages.append(i)
+                thetas.append(theta)
+                rests.append(ts - start - theta)
             start += theta
+        gam = np.zeros((w.size, NX))
+        gam[ages] = delayed_input_gammas(model.a, model.b, thetas, rests, h)
         return InputModel(gam, w)
 
     def _solve(
         self,
         model: DiscreteModel,
-        nominal: InputModel,
-        vertices: list[InputModel],
+        gammas: FloatArray,
+        weights: FloatArray,
         x: FloatArray,
         np_: int,
         nc: int,
         state: VehicleState,
+        vg: float,
+        refs: _Refs | None,
+        reference: _Reference | None,
     ) -> tuple[float, str, bool]:
         past = self._past
         last = float(past[0])
-        preds = predict(model, [nominal, *vertices], x, past, np_, nc)
-        pred = preds[0]
+        cfg = self.cfg
+        sh = self._shape(np_, nc, weights.shape[0])
+        sp = predict_stacked(model, gammas, weights, x, past, np_, nc)
+        xs = sp.xs
+        width = 1 + nc
         vx = max(state.vx, 1.0)
         # references at the predicted longitudinal positions (Eq. 10's Y_ref)
-        vg = state.vx * math.cos(state.psi) - state.vy * math.sin(state.psi)
-        xs = np.asarray(state.x + vg * self.ts * np.arange(1, np_ + 1), dtype=np.float64)
-        yref = np.column_stack([self.track.heading(xs), self.track.y(xs)])
-        out0 = pred.x0[1:, [IDX_PSI, IDX_Y]]  # (Np, 2)
-        theta = pred.xz[1:, [IDX_PSI, IDX_Y], :].reshape(2 * np_, nc)
-        qw = np.tile([self.cfg.q_yaw, self.cfg.q_y], np_)
+        if refs is not None:  # evaluated with the horizon (step)
+            yref = np.column_stack([refs.heading[:np_], refs.y[:np_]])
+        else:
+            xr = state.x + vg * self.ts * sh.steps
+            if reference is not None:
+                y_r, heading_r, _ = reference(xr)
+                yref = np.column_stack([heading_r, y_r])
+            else:
+                yref = np.column_stack([self.track.heading(xr), self.track.y(xr)])
+        out0 = xs[1:, _PSI_Y, 0]  # (Np, 2) model 0's constant part (a view)
+        theta = xs[1:, _PSI_Y, 1:width].reshape(2 * np_, nc)  # a C-ordered copy
         err = (out0 - yref).reshape(-1)
-        qt = theta.T * qw
+        qt = theta.T * sh.qw
         nz = nc + 2
         p = np.zeros((nz, nz))
-        p[:nc, :nc] = 2 * (qt @ theta + self.cfg.r_du * np.eye(nc))
-        p[nc, nc] = 2 * self.cfg.rho
+        p[:nc, :nc] = 2 * (qt @ theta + sh.r_eye)
+        p[nc, nc] = 2 * cfg.rho
         # eps_h: the state limits' slack, penalised hard_penalty times harder than eps
-        p[nc + 1, nc + 1] = 2 * self.cfg.rho * self.cfg.hard_penalty
+        p[nc + 1, nc + 1] = 2 * cfg.rho * cfg.hard_penalty
         q = np.zeros(nz)
         q[:nc] = 2 * (qt @ err)
-        rows_a, lo, hi = self._constraints(preds, np_, nc, vx, last)
-        n_soft = 2 * self._points(np_).size
-        n_hard = rows_a.shape[0] - (2 * nc + 2 + n_soft)
+        rows_a, lo, hi = self._constraints(sp, sh, vx, last)
         # Jacobi scaling (unit Hessian diagonal) and unit-norm constraint rows: OSQP's ADMM
         # needs far fewer iterations on this badly scaled problem (docs/modelling.md)
-        sc = 1.0 / np.sqrt(np.maximum(np.diag(p), 1e-12))
-        p = p * np.outer(sc, sc)
+        sc = 1.0 / np.sqrt(np.maximum(p.diagonal(), 1e-12))
+        p = p * (sc[:, None] * sc)  # np.outer(sc, sc)
         q = q * sc
         rows_a *= sc  # this step's own copy (_constraints)
-        rown = 1.0 / np.maximum(np.max(np.abs(rows_a), axis=1), 1e-9)
+        rown = 1.0 / np.maximum(np.abs(rows_a).max(axis=1), 1e-9)
         rows_a *= rown[:, None]
-        res = self._qp(np_, nc, n_soft, n_hard).solve(p, q, rows_a, lo * rown, hi * rown)
+        lo *= rown
+        hi *= rown
+        res = self._qp(np_, nc, sh.n_soft, sh.n_hard).solve(p, q, rows_a, lo, hi)
         if res.ok and res.x is not None:
             z = res.x * sc
             self._plan = z[:nc].copy()
-            if n_hard and z[nc + 1] > 1e-6:
+            if sh.n_hard and z[nc + 1] > 1e-6:
                 self._relaxations += 1  # the state limits could not all be met
             return self._clip(last + float(z[0])), res.status, False
         self._failures += 1
@@ -288,81 +445,45 @@ class PredictiveController:
         return min(max(delta, -self.u_max), self.u_max)
 
     def _constraints(
-        self, preds: list[Prediction], np_: int, nc: int, vx: float, last: float
+        self, sp: StackedPrediction, sh: _Shape, vx: float, last: float
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Rows of Eq. 18: input bounds, slack bounds, soft a_y, state limits per model.
+        """Rows of Eq. 18 (order in ``_Shape``): the step's own copies of A, lo and hi.
 
-        Row order: du bounds (Nc), u bounds (Nc), slack bounds (2); then, for the soft a_y
-        limit and for each state limit of each prediction, K rows ``cz du - slack <= bound -
-        c0`` followed by K rows ``cz du + slack >= -bound - c0`` at the K constraint points.
-        The constant entries come from a per-shape template; a step writes the rest.
+        Soft lateral acceleration a_y ~ vx r (steady-state kinematics) of the nominal model;
+        state limits beta = vy / vx, alpha_f = u_bar - (vy + lf r) / vx, alpha_r = (lr r - vy)
+        / vx of every model, each evaluated for the constant part and the Nc gradient
+        columns of all models in one array operation.
         """
-        pts = self._points(np_)
-        k = pts.size
-        n_lim = 3 * len(preds) if self.strategy.hard_constraints else 0
+        nc = sh.nc
+        width = 1 + nc
+        xs = sp.xs
+        bounds = sh.bounds
+        n_lim = bounds.shape[0]
+        k = sh.rows_x.size
+        r_blk = xs[sh.rows_x, IDX_R, :]  # (K, M (1+Nc))
+        lim = np.empty((n_lim, k, width))
+        np.multiply(r_blk[:, :width], vx, out=lim[0])
+        if n_lim > 1:
+            nm = sp.models
+            lf, lr = self.params.lf, self.params.lr
+            vy_blk = xs[sh.rows_x, IDX_VY, :]
+            ub_blk = sp.us[sh.rows_u]
+            per = lim[1:].reshape(nm, 3, k, width)
+            shp = (k, nm, width)
+            per[:, 0] = (vy_blk / vx).reshape(shp).transpose(1, 0, 2)
+            per[:, 1] = (ub_blk - (vy_blk + lf * r_blk) / vx).reshape(shp).transpose(1, 0, 2)
+            per[:, 2] = ((lr * r_blk - vy_blk) / vx).reshape(shp).transpose(1, 0, 2)
         base = 2 * nc + 2
-        rows = base + 2 * k * (1 + n_lim)
-        a = self._static_rows(nc, k, rows).copy()
-        lo = np.empty(rows)
-        hi = np.empty(rows)
-        lo[:nc] = -self.du_max
-        hi[:nc] = self.du_max
+        a = sh.a.copy()
+        lo = sh.lo.copy()
+        hi = sh.hi.copy()
         lo[nc : 2 * nc] = -self.u_max - last
         hi[nc : 2 * nc] = self.u_max - last
-        lo[2 * nc : base] = 0.0
-        hi[2 * nc] = self.cfg.slack_max
-        hi[2 * nc + 1] = np.inf
-        pred = preds[0]
-        # soft lateral acceleration a_y ~ vx r (steady-state kinematics): slack eps up to
-        # slack_max, beyond that eps_h at the hard penalty, so the QP is always feasible
-        limits = [(pred.x0[1:, IDX_R][pts] * vx, pred.xz[1:, IDX_R, :][pts] * vx, self.ay_max)]
-        if n_lim:
-            for pr in preds:
-                limits += self._state_limits(pr, vx, pts)
-        r = base
-        for c0, cz, bound in limits:
-            a[r : r + k, :nc] = cz
-            a[r + k : r + 2 * k, :nc] = cz
-            lo[r : r + k] = -np.inf
-            hi[r : r + k] = bound - c0
-            lo[r + k : r + 2 * k] = -bound - c0
-            hi[r + k : r + 2 * k] = np.inf
-            r += 2 * k
+        a[base:].reshape(n_lim, 2, k, nc + 2)[:, :, :, :nc] = lim[:, None, :, 1:]
+        c0 = lim[:, :, 0]
+        hi[base:].reshape(n_lim, 2, k)[:, 0] = bounds - c0
+        lo[base:].reshape(n_lim, 2, k)[:, 1] = sh.neg_bounds - c0
         return a, lo, hi
-
-    def _static_rows(self, nc: int, k: int, rows: int) -> FloatArray:
-        """The constant entries of the constraint rows of one shape (cached, read-only)."""
-        key = (nc, k, rows)
-        a = self._static.get(key)
-        if a is None:
-            base = 2 * nc + 2
-            a = np.zeros((rows, nc + 2))
-            a[:nc, :nc] = np.eye(nc)
-            a[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc)))
-            a[2 * nc, nc] = a[2 * nc + 1, nc + 1] = 1.0
-            for r in range(base, rows, 2 * k):
-                cols = slice(nc, nc + 2) if r == base else slice(nc + 1, nc + 2)
-                a[r : r + k, cols] = -1.0  # a_y: eps and eps_h; state limits: eps_h
-                a[r + k : r + 2 * k, cols] = 1.0
-            a.setflags(write=False)
-            self._static[key] = a
-        return a
-
-    def _state_limits(
-        self, pr: Prediction, vx: float, pts: npt.NDArray[np.intp]
-    ) -> list[tuple[FloatArray, FloatArray, float]]:
-        """(constant, gradient, bound) of beta, alpha_f and alpha_r at j = 1..Np."""
-        lf, lr = self.params.lf, self.params.lr
-        vy0, vyz = pr.x0[1:, IDX_VY][pts], pr.xz[1:, IDX_VY, :][pts]
-        r0, rz = pr.x0[1:, IDX_R][pts], pr.xz[1:, IDX_R, :][pts]
-        # the input acting after x(j) is the applied input of period j
-        ub0 = np.append(pr.u0[1:], pr.u0[-1])[pts]
-        ubz = np.vstack([pr.uz[1:], pr.uz[-1:]])[pts]
-        return [
-            (vy0 / vx, vyz / vx, self.beta_max),
-            (ub0 - (vy0 + lf * r0) / vx, ubz - (vyz + lf * rz) / vx, self.alpha_max),
-            ((lr * r0 - vy0) / vx, (lr * rz - vyz) / vx, self.alpha_max),
-        ]
 
 
 def _one_hot(model: DiscreteModel, age: int, depth: int | None = None) -> InputModel:
@@ -372,15 +493,3 @@ def _one_hot(model: DiscreteModel, age: int, depth: int | None = None) -> InputM
     w = np.zeros(d + 1)
     w[age] = 1.0
     return InputModel(g, w)
-
-
-def _expm_taylor(a: FloatArray, t: float, order: int) -> FloatArray:
-    """e^{A t} by its Taylor series (the same truncation family as Eq. 14)."""
-    out = np.eye(NX)
-    if t <= 0:
-        return out
-    term = np.eye(NX)
-    for n in range(1, order + 1):
-        term = term @ a * (t / n)
-        out = out + term
-    return out

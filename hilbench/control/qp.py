@@ -9,7 +9,7 @@ the values are gathered from dense matrices in the pattern's CSC order.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -117,7 +117,11 @@ class DaqpQp:
     """The same dense QP solved by DAQP (a dual active-set solver for small dense QPs).
 
     Optional (``pip install hilbench[daqp]``): exact active-set solutions, so no iteration
-    limit to fall back from; cold-started every step.
+    limit to fall back from.  One ``daqp.Model`` workspace per problem shape, set up on the
+    first solve; later solves update its data and start from the previous step's active set
+    (DAQP's warm start: the same solution to rounding; on the benchmark recordings a step then
+    needs 1 active-set iteration at the median and 3-11 at p99, against 1-27 and 7-48 cold).
+    After a failed solve the next one starts cold.
     """
 
     def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
@@ -129,6 +133,11 @@ class DaqpQp:
             ) from exc
         self._daqp = daqp
         self.n, self.m = p_mask.shape[0], a_mask.shape[0]
+        self._model: Any = None
+        self._cold = np.zeros(self.m, dtype=np.int32)
+        self._warm = False
+        self._bu = np.empty(self.m)
+        self._bl = np.empty(self.m)
 
     def solve(
         self,
@@ -139,18 +148,23 @@ class DaqpQp:
         hi: FloatArray,
         x0: FloatArray | None = None,
     ) -> QpResult:
-        bu = np.minimum(hi, _DAQP_INF)
-        bl = np.maximum(lo, -_DAQP_INF)
-        sense = np.zeros(bu.size, dtype=np.int32)
-        x, _, flag, info = self._daqp.solve(
-            np.ascontiguousarray(p),
-            np.ascontiguousarray(q),
-            np.ascontiguousarray(a),
-            bu,
-            bl,
-            sense,
-        )
-        ok = flag > 0 and bool(np.all(np.isfinite(x)))
+        """Solve with the values given; ``x0`` is ignored (the warm start is the active set)."""
+        bu = np.minimum(hi, _DAQP_INF, out=self._bu)
+        bl = np.maximum(lo, -_DAQP_INF, out=self._bl)
+        p = np.ascontiguousarray(p)
+        q = np.ascontiguousarray(q)
+        a = np.ascontiguousarray(a)
+        model = self._model
+        if model is None:
+            model = self._model = self._daqp.Model()
+            model.setup(p, q, a, bu, bl, self._cold)
+        elif self._warm:
+            model.update(H=p, f=q, A=a, bupper=bu, blower=bl)
+        else:
+            model.update(H=p, f=q, A=a, bupper=bu, blower=bl, sense=self._cold)
+        x, _, flag, info = model.solve()
+        ok = flag > 0 and bool(np.isfinite(x).all())
+        self._warm = ok
         iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
         status = "solved" if ok else ("primal infeasible" if flag == -1 else f"daqp exit {flag}")
         return QpResult(

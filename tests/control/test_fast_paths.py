@@ -1,0 +1,230 @@
+"""The speed-ups of the controller step compute what the straightforward code computes.
+
+Most of them are exact (the same floating-point operations in the same order); each is
+checked here against a direct reference implementation.  The closed-loop golden commands were
+produced by the controller before the speed-ups (git a2f47f6) with the DAQP backend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hilbench.control.delay_estimator import DelayEstimator, _quantile_linear
+from hilbench.control.model import (
+    ModelParams,
+    continuous_jacobian,
+    delayed_input_gammas,
+    discretise,
+    input_gamma,
+)
+from hilbench.control.prediction import InputModel, predict, predict_stacked
+from hilbench.control.registry import make_controller
+from hilbench.delay.types import ArrivalReport, DelayFeedback, LatchReport
+from hilbench.scenario.model import ControllerConfig, DelayEstimatorConfig
+from hilbench.vehicle.state import VehicleState
+
+from .conftest import SinePath
+
+P = ModelParams(mass=1416, iz=1523, lf=1.016, lr=1.562, cf=96415, cr=80417)
+TS = 0.02
+
+#: every 10th command of 150 periods (delay pattern 1, 3, 2, 4, 2, 3 periods), rad
+GOLDEN = {
+    "um-ampc": [
+        0.0,
+        0.0,
+        0.0,
+        -0.00020130845228674314,
+        -0.007975295921819,
+        0.036729794727079594,
+        0.03198123649941899,
+        0.03071930639655449,
+        0.024652211683123596,
+        -0.03243785466639978,
+        -0.03654874910034467,
+        -0.03585657167082296,
+        -0.03767456253274873,
+        -0.03744143894034314,
+        -0.03739809707542559,
+    ],
+    "mpc": [
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.004860510311961705,
+        0.045090816646741055,
+        0.03641704616358165,
+        0.03796784179883033,
+        0.022016938679771995,
+        -0.037183061320228125,
+        -0.03265358781659491,
+        -0.03456417539850278,
+        -0.03497383474538298,
+        -0.03589622102078252,
+    ],
+}
+
+
+def _expm_taylor(a: np.ndarray, t: float, order: int) -> np.ndarray:
+    out = np.eye(6)
+    if t <= 0:
+        return out
+    term = np.eye(6)
+    for n in range(1, order + 1):
+        term = term @ a * (t / n)
+        out = out + term
+    return out
+
+
+def test_stacked_gamma_rows_equal_the_per_age_formula() -> None:
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        x = np.array([rng.normal(0, 0.5), rng.uniform(3, 40), 0.05, rng.normal(0, 0.3), 1, 2])
+        a, b, _ = continuous_jacobian(P, x, 0.01)
+        n = int(rng.integers(1, 6))
+        thetas = list(rng.uniform(1e-4, 0.02, n))
+        rests = list(rng.uniform(-1e-18, 0.02, n))
+        if trial % 2:
+            rests[0] = 0.0
+        order = int(rng.integers(0, 4))
+        got = delayed_input_gammas(a, b, thetas, rests, order)
+        for i in range(n):
+            ref = _expm_taylor(a, rests[i], order + 1) @ input_gamma(a, b, thetas[i], order)
+            assert np.array_equal(got[i], ref)
+
+
+def test_quantile_equals_numpy_bit_for_bit() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(2000):
+        v = rng.gamma(2.0, 0.01, int(rng.integers(1, 120)))
+        if rng.random() < 0.3:
+            v = np.round(v, 3)  # ties
+        q = float(rng.choice([0.99, 0.5, 1.0, rng.uniform(0.01, 1.0)]))
+        assert _quantile_linear(v.tolist(), q) == float(np.quantile(v, q))
+    assert math.isnan(_quantile_linear([0.01, math.nan], 0.5))
+
+
+def test_delay_bound_equals_the_searchsorted_quantile() -> None:
+    rng = np.random.default_rng(5)
+    cfg = DelayEstimatorConfig(window=30, quantile=0.9, floor_steps=1, ceiling_steps=5)
+    est = DelayEstimator(TS, cfg)
+    for k in range(200):
+        sent = k * TS - float(rng.uniform(0, 0.14))
+        est.update(DelayFeedback(latches=(LatchReport(k * TS, k, sent, k * TS),)))
+        cum = np.cumsum(est._counts)
+        ref = int(np.searchsorted(cum, cfg.quantile * cum[-1] - 1e-9))
+        assert est.bound_steps() == min(max(ref, 1), 5)
+
+
+def test_predict_pads_models_of_different_depth() -> None:
+    x0 = np.array([0.1, 25.0, 0.02, 0.03, 0.4, 5.0])
+    a, b, c = continuous_jacobian(P, x0, 0.01)
+    model = discretise(a, b, c, TS)
+    past = np.array([0.01, -0.02, 0.03, 0.005, 0.0])
+    shallow = InputModel(model.bd[None, :], np.ones(1))
+    deep = InputModel(np.outer([0.2, 0.3, 0.5], model.bd), np.array([0.2, 0.3, 0.5]))
+    both = predict(model, [shallow, deep], x0, past, 15, 4)
+    for inp, pred in zip([shallow, deep], both, strict=True):
+        (alone,) = predict(model, [inp], x0, past, 15, 4)
+        np.testing.assert_allclose(pred.x0, alone.x0, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(pred.xz, alone.xz, rtol=1e-13, atol=1e-15)
+        np.testing.assert_array_equal(pred.uz, alone.uz)
+    sp = predict_stacked(model, deep.gammas[None], deep.weights[None], x0, past, 15, 4)
+    assert sp.xs.shape == (16, 6, 5) and sp.us.shape == (15, 5)
+
+
+def _loop(kind: str, cfg: ControllerConfig, path: SinePath, periods: int = 150) -> list[float]:
+    """The SinePath closed loop of test_controllers with a varying delay of 1-4 periods."""
+    ctl = make_controller(cfg, track=path, params=P, ts=TS, mu=0.85)
+    delays = [1, 3, 2, 4, 2, 3]
+    x = np.array([0.0, 25.0, 0.0, 0.0, 0.0, path.x_start])
+    sent: list[float] = []
+
+    def f(xx: np.ndarray, u: float) -> np.ndarray:
+        a, b, c = continuous_jacobian(P, xx, u)
+        out: np.ndarray = a @ xx + b * u + c
+        return out
+
+    for k in range(periods):
+        st = VehicleState(t=k * TS, x=x[5], y=x[4], psi=x[2], vx=x[1], vy=x[0], r=x[3], delta=0.0)
+        d = delays[k % len(delays)]
+        fb = DelayFeedback()
+        j = k - 1 - d
+        if j >= 0:
+            arrived = (k - 1) * TS - 0.001
+            fb = DelayFeedback(
+                arrivals=(ArrivalReport(j, j * TS, arrived),),
+                latches=(LatchReport((k - 1) * TS, j, j * TS, arrived),),
+            )
+        sent.append(ctl.step(st, fb).delta)
+        u = sent[k - d] if k - d >= 0 else 0.0
+        for _ in range(4):
+            h = TS / 4
+            k1 = f(x, u)
+            k2 = f(x + h / 2 * k1, u)
+            k3 = f(x + h / 2 * k2, u)
+            k4 = f(x + h * k3, u)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return sent
+
+
+def _cfg(kind: str) -> ControllerConfig:
+    return ControllerConfig.model_validate(
+        {
+            "kind": kind,
+            "solver": "daqp",
+            "constraints": {"sideslip_max_deg": 1.0, "tyre_slip_max_deg": 1.5},
+        }
+    )
+
+
+@pytest.mark.parametrize("kind", ["um-ampc", "mpc"])
+def test_closed_loop_commands_equal_the_pre_speedup_controller(kind: str) -> None:
+    pytest.importorskip("daqp", reason="daqp is in the dev extra")
+    sent = _loop(kind, _cfg(kind), SinePath(amplitude=3.0, length=50.0))
+    np.testing.assert_allclose(sent[::10], GOLDEN[kind], rtol=0, atol=1e-9)
+
+
+class _OneCallPath(SinePath):
+    """SinePath with the optional one-call ``reference(x) -> (y, heading, curvature)``."""
+
+    calls = 0
+
+    def reference(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.calls += 1
+        return self.y(x), self.heading(x), self.curvature(x)
+
+
+@pytest.mark.parametrize("kind", ["um-ampc", "mpc"])
+def test_one_call_track_reference_gives_the_same_commands(kind: str) -> None:
+    cfg = ControllerConfig.model_validate({"kind": kind})
+    plain = _loop(kind, cfg, SinePath(amplitude=3.0, length=50.0), periods=80)
+    path = _OneCallPath(amplitude=3.0, length=50.0)
+    fast = _loop(kind, cfg, path, periods=80)
+    assert fast == plain
+    assert path.calls == 80
+
+
+def test_daqp_warm_start_matches_cold_start() -> None:
+    pytest.importorskip("daqp", reason="daqp is in the dev extra")
+    path = SinePath(amplitude=3.0, length=50.0)
+    warm = _loop("um-ampc", _cfg("um-ampc"), path, periods=120)
+    from hilbench.control import qp
+
+    original = qp.DaqpQp.solve
+
+    def cold(self: qp.DaqpQp, *args: object, **kwargs: object) -> qp.QpResult:
+        self._warm = False  # every solve starts from the empty active set
+        return original(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    qp.DaqpQp.solve = cold  # type: ignore[method-assign]
+    try:
+        cold_run = _loop("um-ampc", _cfg("um-ampc"), path, periods=120)
+    finally:
+        qp.DaqpQp.solve = original  # type: ignore[method-assign]
+    np.testing.assert_allclose(warm, cold_run, rtol=0, atol=1e-9)
