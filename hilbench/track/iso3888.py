@@ -173,6 +173,15 @@ class Iso3888Centreline:
         out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
         return out
 
+    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup).
+
+        Element for element the same numbers as :meth:`y`, :meth:`heading`, :meth:`curvature`.
+        """
+        y, dy, ddy = self._derivs(x)
+        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        return y, np.arctan(dy), curv
+
 
 # Uniform quintic B-spline: on knot interval i, y(t) = [1 t .. t^5] @ _BSPLINE5 @ c[i:i+6] / 120.
 _BSPLINE5 = (
@@ -496,6 +505,14 @@ class Iso3888Followable:
         dy = self.spline.eval(xs, 1)
         out: FloatArray = self.spline.eval(xs, 2) / (1.0 + dy * dy) ** 1.5
         return out
+
+    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(y, heading, curvature) at ``x`` with one evaluation per derivative (the controller's
+        lookup); element for element the same numbers as the three methods."""
+        xs = _as_array(x)
+        dy = self.spline.eval(xs, 1)
+        curv: FloatArray = self.spline.eval(xs, 2) / (1.0 + dy * dy) ** 1.5
+        return self.spline.eval(xs, 0), np.arctan(dy), curv
 
     def curvature_rate(self, x: FloatArray | float) -> FloatArray:
         """d curvature / dx = y''' / (1 + y'^2)^1.5 - 3 y' y''^2 / (1 + y'^2)^2.5, 1/m^2."""

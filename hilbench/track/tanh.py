@@ -90,3 +90,9 @@ class TanhDoubleLaneChange:
         _, dy, ddy = self._derivs(x)
         out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
         return out
+
+    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup)."""
+        y, dy, ddy = self._derivs(x)
+        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        return y, np.arctan(dy), curv
