@@ -32,6 +32,7 @@ from hilbench.bus.factory import (
     open_bus,
     udp_group_for,
 )
+from hilbench.bus.inproc import InProcessBus
 from hilbench.bus.log import (
     VIRTUAL_EPOCH_S,
     CandumpLogWriter,
@@ -74,6 +75,7 @@ from hilbench.bus.netns import (
     private_netns,
     vcan_up,
 )
+from hilbench.bus.udp import FilteredUdpMulticastBus
 from hilbench.bus.wrap import (
     STAMP_PERIOD_S,
     s_to_wire_us,
@@ -103,9 +105,11 @@ __all__ = [
     "E2EStatus",
     "E2EVerdict",
     "FeedbackAssembler",
+    "FilteredUdpMulticastBus",
     "GwDiag",
     "GwFault",
     "Heartbeat",
+    "InProcessBus",
     "Isolation",
     "NodeId",
     "NodeState",

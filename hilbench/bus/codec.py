@@ -10,11 +10,18 @@ naming the message and the signal.  E2E frames get their alive counter and CRC f
 (:mod:`hilbench.bus.e2e`); decoding reports the CRC and counter verdict in ``msg.e2e`` and
 never drops a frame.  Timestamp and sequence wrap helpers live in :mod:`hilbench.bus.wrap`
 and are re-exported here.
+
+Speed (docs/bench-bus.md): what each message needs is derived once per DBC (``_Frame``,
+``_Field``, ``_Check``); a frame is packed once, by ``Message.encode(strict=False)`` after the
+codec has applied cantools' strict range rule itself, and its CRC byte is then filled in;
+decoding uses ``Message.decode_simple``.  The bytes are those of a strict two-pass encode
+(tests/bus/test_codec_fastpath.py).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -22,12 +29,12 @@ from typing import Any
 
 import can
 import cantools
-from cantools.database.can import Database
+from cantools.database.can import Database, Signal
 from cantools.database.can import Message as DbcMessage
 from cantools.database.errors import Error as CantoolsError
 from cantools.database.errors import UnsupportedDatabaseFormatError
 
-from hilbench.bus.e2e import COUNTER_MODULO, CounterTracker, e2e_crc
+from hilbench.bus.e2e import COUNTER_MODULO, CounterTracker, crc8_sae_j1850
 from hilbench.bus.messages import (
     BusMessage,
     ClockAck,
@@ -98,6 +105,37 @@ _CLASSES: dict[str, tuple[type[BusMessage], dict[str, Any]]] = {
 
 
 @dataclass(frozen=True, slots=True)
+class _Field:
+    """One message field, with what its signal's checks need, derived once per DBC."""
+
+    attr: str
+    signal: str
+    kind: FieldKind
+    enum: type[Any] | None
+    modulo: int  # WRAP: 2^(signal length)
+    maximum: int | None  # SAT: the signal maximum
+    lo: float | None  # range check of PHYS / DURATION / ENUM (the DBC minimum / maximum)
+    hi: float | None
+    unit: str
+    convert: Callable[[Any], Any]  # decode: signal value -> field value
+
+
+@dataclass(frozen=True, slots=True)
+class _Check:
+    """cantools' ``strict=True`` range rule for one signal (scaled value within
+    ``[minimum - |scale| 1e-6, maximum + |scale| 1e-6]``, unless its raw value is one of the
+    signal's choices), applied by the codec itself so that cantools can pack with
+    ``strict=False``."""
+
+    signal: str
+    lo: float | None
+    hi: float | None
+    conversion: Any  # the signal's conversion if it has choices, else None
+    minimum: float | None
+    maximum: float | None
+
+
+@dataclass(frozen=True, slots=True)
 class _Frame:
     """Everything the codec needs about one DBC message, derived once."""
 
@@ -108,11 +146,42 @@ class _Frame:
     brs: bool
     data_id: int | None  # None: not E2E-protected
     crc_byte: int
+    crc_init: int  # CRC register after the data id bytes (crc8_sae_j1850 chaining)
+    fields: tuple[_Field, ...]
+    checks: tuple[_Check, ...]
+    fast: bool  # the fields (+ E2E signals) are exactly the message's signals: own checks
 
 
 def _attr(message: DbcMessage, name: str) -> Any:
     attrs = message.dbc.attributes if message.dbc is not None else {}
     return attrs[name].value if name in attrs else None
+
+
+def _field(spec: FieldSpec, sig: Signal) -> _Field:
+    return _Field(
+        attr=spec.attr,
+        signal=spec.signal,
+        kind=spec.kind,
+        enum=spec.enum,
+        modulo=1 << sig.length,
+        maximum=None if sig.maximum is None else int(sig.maximum),
+        lo=sig.minimum,
+        hi=sig.maximum,
+        unit=f" {sig.unit}" if sig.unit else "",
+        convert=_converter(spec),
+    )
+
+
+def _check(sig: Signal) -> _Check:
+    tol = abs(sig.conversion.scale) * 1e-6
+    return _Check(
+        signal=sig.name,
+        lo=None if sig.minimum is None else sig.minimum - tol,
+        hi=None if sig.maximum is None else sig.maximum + tol,
+        conversion=sig.conversion if sig.conversion.choices else None,
+        minimum=sig.minimum,
+        maximum=sig.maximum,
+    )
 
 
 def _check_layout(path: str, message: DbcMessage) -> _Frame:
@@ -128,6 +197,7 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
         raise BusError(f"{path}: {name}: {message.length} bytes is not a CAN FD length")
     data_id = None
     crc_byte = -1
+    used = {spec.signal for spec in cls.FIELDS}
     if issubclass(cls, E2EMessage):
         crc, alive = signals.get(_CRC), signals.get(_ALIVE)
         if crc is None or alive is None:
@@ -140,14 +210,20 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
         if data_id is None:
             raise BusError(f"{path}: E2E message {name} has no E2EDataId attribute")
         crc_byte = crc.start // 8
+        used |= {_CRC, _ALIVE}
+    did = 0 if data_id is None else int(data_id)
     return _Frame(
         name=name,
         message=message,
         cls=cls,
         fixed=fixed,
         brs=bool(message.is_fd and int(_attr(message, "CANFD_BRS") or 0)),
-        data_id=None if data_id is None else int(data_id),
+        data_id=None if data_id is None else did,
         crc_byte=crc_byte,
+        crc_init=crc8_sae_j1850((did & 0xFF, (did >> 8) & 0xFF)) ^ 0xFF,
+        fields=tuple(_field(spec, signals[spec.signal]) for spec in cls.FIELDS),
+        checks=tuple(_check(s) for s in message.signals),
+        fast=used == set(signals) and not message.is_container and not message.is_multiplexed(),
     )
 
 
@@ -170,12 +246,6 @@ def _load(path: str) -> tuple[Database, dict[str, _Frame]]:
 def load_database(path: str | Path = DEFAULT_DBC) -> Database:
     """The cantools database of ``path`` (strict load, layout checked, cached per path)."""
     return _load(str(Path(path).resolve()))[0]
-
-
-def _as_int(value: object) -> int:
-    if isinstance(value, int | float):
-        return int(value)
-    raise BusError(f"expected a number, got {value!r}")
 
 
 def _fail(frame: str, signal: str, why: str) -> BusError:
@@ -218,6 +288,21 @@ class Codec:
         f = self._by_id.get((frame_id, is_extended))
         return None if f is None else f.name
 
+    def classify(self, frame: can.Message) -> str | None:
+        """What :meth:`decode` would make of ``frame``, without unpacking it: its DBC message
+        name, None for an ID (or error/remote frame) not ours; :class:`BusError` for a frame of
+        ours with the wrong length.  (A node that needs only some of its frames decoded.)"""
+        if frame.is_error_frame or frame.is_remote_frame:
+            return None
+        f = self._by_id.get((frame.arbitration_id, frame.is_extended_id))
+        if f is None:
+            return None
+        if len(frame.data) != f.message.length:
+            raise BusError(
+                f"{f.name}: expected {f.message.length} data bytes, got {len(frame.data)}"
+            )
+        return f.name
+
     def reset_counters(self) -> None:
         """Restart every transmit alive counter at 0 and forget the receive counters."""
         self._tx_alive.clear()
@@ -229,28 +314,29 @@ class Codec:
         """``msg`` as a ``can.Message`` (CRC and, unless ``msg.alive`` is set, counter filled).
 
         Raises :class:`BusError` naming message and signal for a value out of the DBC range,
-        NaN, infinite or of the wrong type.
+        NaN, infinite or of the wrong type.  The packing is cantools' (``Message.encode``);
+        the codec applies cantools' strict range rule itself (:class:`_Check`) and packs once:
+        the CRC signal is one whole byte (checked when the DBC is loaded), so the CRC over the
+        frame packed with CRC 0 goes into that byte, as a second cantools pack would put it.
         """
         name = msg.frame_name()
         frame = self._frame(name)
         if not isinstance(msg, frame.cls):
             raise BusError(f"{name}: expected a {frame.cls.__name__}, got {type(msg).__name__}")
-        values = {
-            spec.signal: self._to_wire(frame, spec, getattr(msg, spec.attr)) for spec in msg.FIELDS
-        }
+        values = {f.signal: _to_wire(name, f, getattr(msg, f.attr)) for f in frame.fields}
         if frame.data_id is not None and isinstance(msg, E2EMessage):
             alive = msg.alive if msg.alive is not None else self._tx_alive.get(name, 0)
             if isinstance(alive, bool) or not isinstance(alive, int) or not 0 <= alive < 16:
                 raise _fail(name, _ALIVE, f"expected an int in 0..15, got {alive!r}")
             values[_ALIVE] = alive
             values[_CRC] = 0
-            values[_CRC] = e2e_crc(
-                frame.data_id, self._without_crc(frame, self._pack(frame, values))
-            )
-            data = self._pack(frame, values)
+            buf = bytearray(_pack(frame, values))
+            b = frame.crc_byte
+            buf[b] = crc8_sae_j1850(buf[:b] + buf[b + 1 :], init=frame.crc_init)
+            data = bytes(buf)
             self._tx_alive[name] = (alive + 1) % COUNTER_MODULO
         else:
-            data = self._pack(frame, values)
+            data = _pack(frame, values)
         m = frame.message
         return can.Message(
             timestamp=timestamp,
@@ -302,18 +388,16 @@ class Codec:
         if len(data) != f.message.length:
             raise BusError(f"{f.name}: expected {f.message.length} data bytes, got {len(data)}")
         try:
-            values = f.message.decode(data, decode_choices=False, scaling=True)
+            values = f.message.decode_simple(data, decode_choices=False, scaling=True)
         except (cantools.database.DecodeError, ValueError) as exc:
             raise BusError(f"{f.name}: cannot decode {data.hex().upper()}: {exc}") from exc
-        if not isinstance(values, dict):
-            raise BusError(f"{f.name}: unexpected container frame")
-        kwargs: dict[str, Any] = {
-            spec.attr: self._from_wire(spec, values[spec.signal]) for spec in f.cls.FIELDS
-        }
-        kwargs.update(f.fixed)
+        kwargs: dict[str, Any] = {fld.attr: fld.convert(values[fld.signal]) for fld in f.fields}
+        if f.fixed:
+            kwargs.update(f.fixed)
         if f.data_id is not None:
-            alive = _as_int(values[_ALIVE])
-            crc_ok = e2e_crc(f.data_id, self._without_crc(f, data)) == _as_int(values[_CRC])
+            b = f.crc_byte
+            alive = int(values[_ALIVE])  # type: ignore[arg-type]  # unscaled ints
+            crc_ok = crc8_sae_j1850(data[:b] + data[b + 1 :], init=f.crc_init) == values[_CRC]
             kwargs["alive"] = alive
             kwargs["e2e"] = self._rx.check(f.name, alive, crc_ok)
         return f.cls(**kwargs)
@@ -326,64 +410,76 @@ class Codec:
         except KeyError:
             raise BusError(f"no message {name!r} in the DBC") from None
 
-    @staticmethod
-    def _without_crc(frame: _Frame, data: bytes) -> bytes:
-        return data[: frame.crc_byte] + data[frame.crc_byte + 1 :]
 
-    @staticmethod
-    def _pack(frame: _Frame, values: dict[str, int | float]) -> bytes:
-        try:
-            return bytes(frame.message.encode(values, scaling=True, padding=False, strict=True))
-        except (cantools.database.EncodeError, ValueError, KeyError, OverflowError) as exc:
-            raise BusError(f"{frame.name}: cannot encode: {exc}") from exc
+def _pack(frame: _Frame, values: dict[str, int | float]) -> bytes:
+    """cantools packs ``values``; with ``frame.fast`` after the strict range rule here."""
+    strict = not frame.fast
+    if frame.fast:
+        for chk in frame.checks:
+            v = values[chk.signal]
+            conv = chk.conversion
+            if conv is not None and conv.numeric_scaled_to_raw(v) in conv.choices:
+                continue
+            if (chk.lo is not None and v < chk.lo) or (chk.hi is not None and v > chk.hi):
+                raise BusError(
+                    f"{frame.name}: cannot encode: signal {chk.signal} value {v!r} outside "
+                    f"[{chk.minimum}, {chk.maximum}]"
+                )
+    try:
+        return bytes(frame.message.encode(values, scaling=True, padding=False, strict=strict))
+    except (cantools.database.EncodeError, ValueError, KeyError, OverflowError) as exc:
+        raise BusError(f"{frame.name}: cannot encode: {exc}") from exc
 
-    @staticmethod
-    def _to_wire(frame: _Frame, spec: FieldSpec, value: Any) -> int | float:
-        sig = frame.message.get_signal_by_name(spec.signal)
-        kind = spec.kind
-        if kind is FieldKind.BOOL:
-            if not isinstance(value, bool):
-                raise _fail(frame.name, spec.signal, f"expected a bool, got {value!r}")
-            return int(value)
-        if kind is FieldKind.STAMP:
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise _fail(frame.name, spec.signal, f"expected seconds, got {value!r}")
-            if not math.isfinite(value):
-                raise _fail(frame.name, spec.signal, f"timestamp is not finite: {value!r}")
-            return s_to_wire_us(value)
-        if kind in (FieldKind.WRAP, FieldKind.SAT, FieldKind.ENUM):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise _fail(frame.name, spec.signal, f"expected an int, got {value!r}")
-            if value < 0:
-                raise _fail(frame.name, spec.signal, f"must be >= 0, got {value}")
-            if kind is FieldKind.WRAP:
-                return value % (1 << sig.length)
-            if kind is FieldKind.SAT:
-                return value if sig.maximum is None else min(value, int(sig.maximum))
-            raw: int | float = int(value)
-        else:  # PHYS, DURATION
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise _fail(frame.name, spec.signal, f"expected a number, got {value!r}")
-            if not math.isfinite(value):
-                raise _fail(frame.name, spec.signal, f"value is not finite: {value!r}")
-            raw = round(value * 1e6) if kind is FieldKind.DURATION else float(value)
-        lo, hi = sig.minimum, sig.maximum
-        if (lo is not None and raw < lo) or (hi is not None and raw > hi):
-            unit = f" {sig.unit}" if sig.unit else ""
-            raise _fail(
-                frame.name, spec.signal, f"value {raw!r}{unit} out of range [{lo}, {hi}]{unit}"
-            )
-        return raw
 
-    @staticmethod
-    def _from_wire(spec: FieldSpec, value: Any) -> Any:
-        kind = spec.kind
-        if kind is FieldKind.PHYS:
-            return float(value)
-        if kind in (FieldKind.STAMP, FieldKind.DURATION):
-            return int(value) * 1e-6
-        if kind is FieldKind.BOOL:
-            return bool(value)
-        if kind is FieldKind.ENUM and spec.enum is not None:
-            return spec.enum(int(value))
+def _to_wire(name: str, f: _Field, value: Any) -> int | float:
+    """The value cantools packs for field ``f`` (checked: type, finite, DBC range)."""
+    kind = f.kind
+    if kind is FieldKind.BOOL:
+        if not isinstance(value, bool):
+            raise _fail(name, f.signal, f"expected a bool, got {value!r}")
         return int(value)
+    if kind is FieldKind.STAMP:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _fail(name, f.signal, f"expected seconds, got {value!r}")
+        if not math.isfinite(value):
+            raise _fail(name, f.signal, f"timestamp is not finite: {value!r}")
+        return s_to_wire_us(value)
+    if kind is FieldKind.WRAP or kind is FieldKind.SAT or kind is FieldKind.ENUM:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(name, f.signal, f"expected an int, got {value!r}")
+        if value < 0:
+            raise _fail(name, f.signal, f"must be >= 0, got {value}")
+        if kind is FieldKind.WRAP:
+            return value % f.modulo
+        if kind is FieldKind.SAT:
+            return value if f.maximum is None else min(value, f.maximum)
+        raw: int | float = int(value)
+    else:  # PHYS, DURATION
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _fail(name, f.signal, f"expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise _fail(name, f.signal, f"value is not finite: {value!r}")
+        raw = round(value * 1e6) if kind is FieldKind.DURATION else float(value)
+    lo, hi = f.lo, f.hi
+    if (lo is not None and raw < lo) or (hi is not None and raw > hi):
+        raise _fail(name, f.signal, f"value {raw!r}{f.unit} out of range [{lo}, {hi}]{f.unit}")
+    return raw
+
+
+def _us_to_s(value: Any) -> float:
+    return int(value) * 1e-6
+
+
+def _converter(spec: FieldSpec) -> Callable[[Any], Any]:
+    """Decoded (scaled) signal value -> the message field's Python value."""
+    kind = spec.kind
+    if kind is FieldKind.PHYS:
+        return float
+    if kind is FieldKind.STAMP or kind is FieldKind.DURATION:
+        return _us_to_s
+    if kind is FieldKind.BOOL:
+        return bool
+    enum = spec.enum
+    if kind is FieldKind.ENUM and enum is not None:
+        return lambda value: enum(int(value))
+    return int

@@ -102,9 +102,17 @@ class StreamGuards:
             self.rejected_counter += 1
 
     def judge(self, msg: BusMessage) -> bool:
-        """True if ``msg`` is accepted (its guard updated either way)."""
-        verdict = self.check(msg)
-        self.update(msg, verdict)
+        """True if ``msg`` is accepted (its guard updated either way): :meth:`check` then
+        :meth:`update`, with one guard lookup."""
+        if not isinstance(msg, E2EMessage) or msg.e2e is None or msg.alive is None:
+            return True
+        guard = self.guard(msg.frame_name())
+        verdict = guard.check(msg.alive, msg.e2e.crc_ok)
+        guard.update(msg.alive, verdict)
+        if verdict is E2EVerdict.BAD_CRC:
+            self.rejected_crc += 1
+        elif not verdict.accepted:
+            self.rejected_counter += 1
         return verdict.accepted
 
     @property

@@ -210,6 +210,9 @@ class CounterGuard:
             return
         else:
             return
+        if self.late == 0:  # no LATE verdicts: the only recent counter is the reference c
+            self._recent = {c}
+            return
         ref = c if self._ref is None else self._ref
         self._recent = {x for x in (*self._recent, c) if counter_delta(ref, x) <= self.late}
 

@@ -3,11 +3,13 @@
 The same node code runs on every interface; only these ``can.Bus(...)`` arguments differ.
 Every bus is opened CAN FD capable, because the two target-angle frames are CAN FD.
 
-* ``virtual``: python-can's in-process bus; every bus object on the same ``channel`` name
-  in one process sees the others' frames.
+* ``virtual``: the in-process bus of :mod:`hilbench.bus.inproc` (python-can's ``BusABC`` API,
+  like its ``VirtualBus`` but one copy per frame and filters applied at delivery); every bus
+  object on the same ``channel`` name in one process sees the others' frames.
 * ``socketcan``: the kernel's SocketCAN (``vcan0``); a failure to open names the interface,
   the channel and the OS reason.
-* ``udp-netns``: python-can's ``udp_multicast``, refused unless this process is inside a
+* ``udp-netns``: python-can's ``udp_multicast`` (:mod:`hilbench.bus.udp`: same wire format,
+  receive filters applied before a frame is built), refused unless this process is inside a
   network namespace whose only interface is ``lo`` (see :mod:`hilbench.bus.netns`).
 """
 
@@ -23,7 +25,9 @@ from typing import Any, NamedTuple
 import can
 from can.bus import CanProtocol
 
+from hilbench.bus.inproc import InProcessBus
 from hilbench.bus.netns import netns_isolation
+from hilbench.bus.udp import FilteredUdpMulticastBus
 from hilbench.errors import BusError
 
 __all__ = [
@@ -111,7 +115,7 @@ def _open_udp_netns(channel: str, kwargs: dict[str, Any]) -> can.BusABC:
     kwargs.setdefault("fd", True)
     kwargs["hop_limit"] = 1
     try:
-        bus = can.Bus(interface="udp_multicast", channel=group, **kwargs)
+        bus = FilteredUdpMulticastBus(channel=group, **kwargs)
     except (OSError, can.CanError, RuntimeError) as exc:
         raise BusError(
             f"cannot open interface udp-netns, channel {channel} ({group}): {exc}"
@@ -139,7 +143,7 @@ def open_bus(interface: str, channel: str, **kwargs: Any) -> can.BusABC:
     if interface == "virtual":
         opts.setdefault("protocol", CanProtocol.CAN_FD)
         try:
-            return can.Bus(interface="virtual", channel=channel, **opts)
+            return InProcessBus(channel, **opts)
         except (OSError, can.CanError) as exc:
             raise BusError(f"cannot open interface virtual, channel {channel}: {exc}") from exc
     if interface == "socketcan":

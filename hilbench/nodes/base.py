@@ -28,6 +28,7 @@ its loop at the next frame or within 0.2 s, and its ``finally`` blocks still run
 from __future__ import annotations
 
 import contextlib
+import gc
 import signal
 import threading
 import time
@@ -52,9 +53,19 @@ from hilbench.bus.messages import (
 from hilbench.errors import HilbenchError, NodeError
 from hilbench.scenario.model import Scenario
 
-__all__ = ["HEARTBEAT_EVERY", "Node", "NodeStats", "Received", "clock_frame", "stop_on_sigterm"]
+__all__ = [
+    "HEARTBEAT_EVERY",
+    "MISS_LOG",
+    "Node",
+    "NodeStats",
+    "Received",
+    "clock_frame",
+    "stop_on_sigterm",
+]
 
 HEARTBEAT_EVERY = 25  # periods between heartbeats (0.5 s at Ts = 20 ms)
+MISS_LOG = 20  # deadline misses kept with their time (the count is never capped)
+_GC_SLACK_S = 0.004  # a manual collection only starts this far (s) before the next deadline
 
 
 @dataclass(slots=True)
@@ -125,6 +136,10 @@ class Node:
     #: DBC message names this node reads (None: every frame).  The bus filters the rest (in
     #: the kernel on socketcan), so a node never decodes frames it does not need.
     interest: tuple[str, ...] | None = None
+    #: DBC message names this node needs decoded (None: every frame it receives).  Other
+    #: frames of ours are only classified (ID and length, :meth:`Codec.classify`) and come
+    #: back as ``Received(frame, None)``; the counters stay what decoding would make them.
+    decode_only: tuple[str, ...] | None = None
 
     def __init__(
         self,
@@ -146,9 +161,20 @@ class Node:
         self.clock_guards = StreamGuards()
         self._hb_alive = 0
         self.state = NodeState.INIT
+        self.spin_s = 0.0
+        """Realtime: spin (poll) this long before a deadline instead of sleeping, s."""
+        self.gc_every_s = 0.0
+        """Realtime with automatic gc off: collect in :meth:`wait_until` this often, s (0: no)."""
+        self.gc_max_s = 0.0
+        self._gc_due = 0.0
+        self.misses: list[tuple[float, float]] = []
+        """The first deadline misses: (virtual time of the event s, how late ms)."""
         if self.interest is not None:
             ids = sorted({self.codec.frame_id(n) for n in self.interest})
             bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
+        self._decode_ids: frozenset[tuple[int, bool]] | None = None
+        if self.decode_only is not None:
+            self._decode_ids = frozenset((self.codec.frame_id(n), False) for n in self.decode_only)
 
     # -- sending and receiving ---------------------------------------------------------------
     def send(self, msg: BusMessage, *, timestamp: float = 0.0) -> can.Message:
@@ -170,8 +196,14 @@ class Node:
         if frame is None:
             return None
         self.stats.received += 1
+        ids = self._decode_ids
         try:
-            msg = self.codec.decode(frame)
+            if ids is None or (frame.arbitration_id, frame.is_extended_id) in ids:
+                msg = self.codec.decode(frame)
+            elif self.codec.classify(frame) is not None:
+                return Received(frame, None)  # ours, not needed here: not decoded
+            else:
+                msg = None
         except (HilbenchError, ValueError):
             msg = None
             self.stats.malformed += 1
@@ -216,6 +248,38 @@ class Node:
                     self.count_refusal(verdict is not E2EVerdict.BAD_CRC)
                     continue
             handle(rx)
+
+    def wait_until(self, wall: float, handle: Callable[[Received], None]) -> None:
+        """Handle frames until wall-clock time ``wall`` (``time.time()`` scale), then return.
+
+        Hybrid wait (realtime): blocking receives (at most 5 ms each) until ``spin_s`` before
+        ``wall``, then polling receives (timeout 0) until ``wall``, so the wake-up does not
+        depend on the kernel's timer slack.  ``spin_s`` 0 (the default) never spins.
+        """
+        spin = self.spin_s
+        while (left := wall - time.time()) > 0:
+            if self.gc_every_s and left > _GC_SLACK_S and time.monotonic() >= self._gc_due:
+                self.collect_garbage()
+                continue
+            rx = self.recv(min(left - spin, 0.005)) if left > spin else self.recv(0.0)
+            if rx is not None:
+                handle(rx)
+
+    def collect_garbage(self) -> None:
+        """A full ``gc.collect()`` now (realtime, automatic collection off: called where the
+        next deadline is at least 4 ms away, every ``gc_every_s``); its longest time is kept
+        in ``gc_max_s``."""
+        t = time.perf_counter()
+        gc.collect()
+        self.gc_max_s = max(self.gc_max_s, time.perf_counter() - t)
+        self._gc_due = time.monotonic() + self.gc_every_s
+
+    def missed(self, t_s: float, late_s: float) -> None:
+        """Count a deadline miss of the event at virtual time ``t_s``, ``late_s`` wall seconds
+        late; the first :data:`MISS_LOG` are kept in ``misses`` as (t_s, late_ms)."""
+        self.stats.deadline_misses += 1
+        if len(self.misses) < MISS_LOG:
+            self.misses.append((round(t_s, 6), round(late_s * 1e3, 3)))
 
     def heartbeat(self, state: NodeState | None = None) -> None:
         if state is not None:

@@ -151,7 +151,12 @@ class GatewayNode(Node):
                 self._forward(fwd)
                 self.release_error.add(max(time.time() - (t0 + fwd.release_s * dil), 0.0))
                 continue
-            rx = self.recv(min(due - now, 0.05))
+            left = due - now
+            if self.gc_every_s and left > 0.004 and time.monotonic() >= self._gc_due:
+                self.collect_garbage()
+                continue
+            # hybrid wait: block until spin_s before the release, then poll
+            rx = self.recv(min(left - self.spin_s, 0.05)) if left > self.spin_s else self.recv(0.0)
             if rx is not None and rx.msg is not None:
                 msg = rx.msg
                 if isinstance(msg, ClockTick | ClockAck):

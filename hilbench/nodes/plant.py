@@ -188,12 +188,9 @@ class PlantNode(Node):
                 t_sample, t_cycle = k * ts, clock.start(j)
                 event = min(t_sample, t_cycle)
                 wall = t0 + event * dil
-                while (left := wall - time.time()) > 0:
-                    rx = self.recv(min(left, 0.005))
-                    if rx is not None:
-                        self.handle(rx)
-                if time.time() - wall > tol:
-                    self.stats.deadline_misses += 1
+                self.wait_until(wall, self.handle)
+                if (late := time.time() - wall) > tol:
+                    self.missed(event, late)
                 self.core.integrate_to(event)
                 if event == t_sample:
                     self._publish_state(k)
@@ -207,6 +204,10 @@ class PlantNode(Node):
                 if time.time() - last_hb > 0.5:
                     last_hb = time.time()
                     self.heartbeat()
+            if not self.stop_event.is_set():
+                # the run ends with its last period: the command on the last state is due by
+                # the next sample, so STOP (and the nodes' exit) comes no earlier than that
+                self.wait_until(t0 + k * ts * dil, self.handle)
         finally:
             self.send(ClockTick(tick=k, phase=TickPhase.STOP))
             self.run_wall_s = time.time() - t0

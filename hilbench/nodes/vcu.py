@@ -76,7 +76,9 @@ class VcuNode(Node):
         self._file: IO[str] | None = None
         self._csv: Any = None
         if out_dir is not None:
-            self._file = (out_dir / "vcu.csv").open("w", encoding="utf-8", newline="\n")
+            self._file = (out_dir / "vcu.csv").open(
+                "w", encoding="utf-8", newline="\n", buffering=1
+            )  # line-buffered: the live view follows it
             self._csv = csv.writer(self._file, lineterminator="\n")
             self._csv.writerow(VCU_COLUMNS)
 
@@ -205,10 +207,12 @@ class VcuNode(Node):
                 self._new_state = False
                 deadline = time.monotonic() + self.timeout_s
                 self._compute(k, self.latest, now_s=now)
-                if (time.time() - t0) / dil > self.latest.t + ts:
-                    self.stats.deadline_misses += 1
+                if (late := (time.time() - t0) / dil - (self.latest.t + ts)) > 0:
+                    self.missed(self.latest.t, late * dil)
                 due = self.latest.t + 2.0 * ts
                 k += 1
+                if self.gc_every_s and time.monotonic() >= self._gc_due:
+                    self.collect_garbage()  # right after a command: the next state is ~Ts away
             elif due is not None and now > due:
                 self._hold(now)  # the sample did not come: hold, do not compute from stale data
                 due += ts

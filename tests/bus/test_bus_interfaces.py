@@ -40,12 +40,10 @@ def _need_netns() -> None:
 def no_leftover_virtual_buses() -> Iterator[None]:
     """Fail a test that leaves a virtual bus of its own open."""
     yield
-    from can.interfaces import virtual
+    from hilbench.bus import inproc
 
     left = [
-        ch
-        for ch, queues in virtual.channels.items()
-        if str(ch).startswith("hilbench-test") and queues
+        ch for ch, open_ in inproc._CHANNELS.items() if ch.startswith("hilbench-test") and open_
     ]
     assert not left, f"virtual buses left open: {left}"
 
@@ -154,6 +152,47 @@ def test_udp_netns_two_processes_exchange_frames(no_leftover_namespaces: None) -
     assert all(g["ok"] for g in got)
     assert all(g["fd"] for g in got if g["name"] == "VCU_TargetAngle")
     assert ns not in list_netns()
+
+
+@pytest.mark.netns
+def test_udp_netns_filters_early_and_reads_plain_python_can(
+    no_leftover_namespaces: None,
+) -> None:
+    """The filtered udp bus receives a plain python-can udp_multicast sender's frames (same
+    wire format) and hands out only those its filter passes."""
+    _need_netns()
+    n = 4
+    with private_netns() as ns:
+        prefix = netns_exec_prefix(ns)
+        rx = subprocess.Popen(
+            [*prefix, sys.executable, str(PEER), "rx-ticks", "vcan0", str(n)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
+        try:
+            assert rx.stdout is not None
+            assert json.loads(rx.stdout.readline() or "{}").get("ready")
+            tx = subprocess.run(
+                [*prefix, sys.executable, str(PEER), "tx-plain", "vcan0", str(n)],
+                capture_output=True,
+                check=False,
+                text=True,
+                timeout=60,
+                cwd=ROOT,
+            )
+            assert tx.returncode == 0, tx.stderr
+            out, err = rx.communicate(timeout=60)
+        finally:
+            if rx.poll() is None:
+                rx.kill()
+                rx.wait()
+        assert rx.returncode == 0, err
+    *got, info = [json.loads(line) for line in out.splitlines()]
+    assert [g["name"] for g in got] == ["CLK_Tick"] * n and all(g["ok"] for g in got)
+    # the commands were dropped by the kernel filter: none reached the receive path
+    assert info == {"kernel_filter": True, "user_dropped": 0}
 
 
 @pytest.mark.netns

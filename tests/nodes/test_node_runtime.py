@@ -1,0 +1,158 @@
+"""Node plumbing for speed and timing: partial decoding, the hybrid wait, realtime tuning."""
+
+from __future__ import annotations
+
+import gc
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import can
+import pytest
+
+from hilbench.bus import ClockTick, Codec, GwDiag, VehPosition, VehStamp, open_bus
+from hilbench.errors import ConfigError
+from hilbench.nodes import process
+from hilbench.nodes.base import MISS_LOG, Node, Received
+from hilbench.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+
+
+class _Partial(Node):
+    decode_only = ("CLK_Tick",)
+
+
+@pytest.fixture
+def pair() -> Iterator[tuple[can.BusABC, can.BusABC]]:
+    tx, rx = open_bus("virtual", "hilbench-test-node"), open_bus("virtual", "hilbench-test-node")
+    yield tx, rx
+    tx.shutdown()
+    rx.shutdown()
+
+
+def _frames() -> list[can.Message]:
+    codec = Codec()
+    good = [codec.encode(m) for m in (VehStamp(0.1, 0.0), ClockTick(1), VehPosition(1.0, 2.0))]
+    short = can.Message(arbitration_id=good[0].arbitration_id, is_extended_id=False, data=b"\0")
+    foreign = can.Message(arbitration_id=0x7FE, is_extended_id=False, data=b"\0")
+    return [*good, short, foreign, codec.encode(GwDiag(1, 0.01))]
+
+
+def _receive(node: Node, tx: can.BusABC, frames: list[can.Message]) -> list[Received]:
+    for f in frames:
+        tx.send(f)
+    out = []
+    while (rx := node.recv(0.05)) is not None:
+        out.append(rx)
+    return out
+
+
+def test_decode_only_decodes_less_and_counts_the_same(
+    pair: tuple[can.BusABC, can.BusABC],
+) -> None:
+    scn = load_scenario(PAPER)
+    tx, rx = pair
+    frames = _frames()
+    full = Node(scn, rx)
+    got_full = _receive(full, tx, frames)
+    part = _Partial(scn, rx)
+    got_part = _receive(part, tx, frames)
+    assert [r.frame.arbitration_id for r in got_part] == [f.arbitration_id for f in frames]
+    assert [type(r.msg).__name__ for r in got_part] == [
+        "NoneType",
+        "ClockTick",
+        "NoneType",
+        "NoneType",
+        "NoneType",
+        "NoneType",
+    ]
+    assert isinstance(got_full[0].msg, VehStamp) and isinstance(got_full[5].msg, GwDiag)
+    for key in ("received", "foreign", "malformed"):
+        assert getattr(part.stats, key) == getattr(full.stats, key), key
+    assert (part.stats.foreign, part.stats.malformed) == (2, 1)
+
+
+def test_wait_until_handles_frames_and_returns_at_the_deadline(
+    pair: tuple[can.BusABC, can.BusABC],
+) -> None:
+    tx, rx = pair
+    node = Node(load_scenario(PAPER), rx)
+    node.spin_s = 0.002
+    seen: list[int] = []
+    tx.send(Codec().encode(ClockTick(7)))
+    wall = time.time() + 0.03
+    node.wait_until(wall, lambda r: seen.append(r.frame.arbitration_id))
+    assert time.time() >= wall
+    assert len(seen) == 1
+    node.wait_until(time.time() - 1.0, lambda r: seen.append(0))  # past: returns at once
+    assert len(seen) == 1
+
+
+def test_wait_until_collects_garbage_when_there_is_slack(
+    pair: tuple[can.BusABC, can.BusABC],
+) -> None:
+    node = Node(load_scenario(PAPER), pair[1])
+    node.gc_every_s = 1.0
+    node.wait_until(time.time() + 0.02, lambda r: None)
+    assert node._gc_due > time.monotonic()  # collected once, next one a second later
+    node.wait_until(time.time() + 0.02, lambda r: None)
+    assert node.gc_max_s > 0.0
+
+
+@pytest.fixture
+def restore_gc() -> Iterator[None]:
+    enabled = gc.isenabled()
+    yield
+    gc.unfreeze()
+    if enabled:
+        gc.enable()
+
+
+def test_tune_realtime_falls_back_and_records_why(
+    pair: tuple[can.BusABC, can.BusABC], monkeypatch: pytest.MonkeyPatch, restore_gc: None
+) -> None:
+    calls: list[tuple[int, int]] = []
+
+    def refuse(pid: int, policy: int, param: os.sched_param) -> None:
+        calls.append((policy, param.sched_priority))
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    monkeypatch.delenv(process.RT_ENV, raising=False)
+    monkeypatch.setenv(process.RT_SPIN_ENV, "500")
+    node = Node(load_scenario(PAPER), pair[1])
+    report = process.tune_realtime(node, "gateway")
+    assert calls == [(os.SCHED_FIFO, 80)]
+    assert report["sched"] == "SCHED_OTHER" and "not permitted" in report["sched_refused"]
+    assert node.spin_s == pytest.approx(500e-6) and node.gc_every_s == 1.0
+    assert not gc.isenabled()
+    rec = process.tune_realtime(Node(load_scenario(PAPER), pair[1]), "recorder")
+    assert rec["sched"] == "SCHED_OTHER" and "sched_refused" not in rec
+    assert len(calls) == 1  # the recorder is never made SCHED_FIFO
+
+
+def test_tune_realtime_off_and_bad_spin(
+    pair: tuple[can.BusABC, can.BusABC], monkeypatch: pytest.MonkeyPatch, restore_gc: None
+) -> None:
+    node = Node(load_scenario(PAPER), pair[1])
+    monkeypatch.setenv(process.RT_ENV, "off")
+    assert process.tune_realtime(node, "plant") == {"tuning": "off"}
+    assert node.spin_s == 0.0 and gc.isenabled()
+    monkeypatch.setenv(process.RT_ENV, "auto")
+    monkeypatch.setenv(process.RT_SPIN_ENV, "fast")
+    monkeypatch.setattr(os, "sched_setscheduler", lambda *a: None)
+    with pytest.raises(ConfigError, match="HILBENCH_RT_SPIN_US"):
+        process.tune_realtime(node, "plant")
+
+
+def test_missed_counts_every_miss_and_keeps_the_first(
+    pair: tuple[can.BusABC, can.BusABC],
+) -> None:
+    node = Node(load_scenario(PAPER), pair[1])
+    for k in range(MISS_LOG + 5):
+        node.missed(0.02 * k, 0.003)
+    assert node.stats.deadline_misses == MISS_LOG + 5
+    assert len(node.misses) == MISS_LOG and node.misses[1] == (0.02, 3.0)
