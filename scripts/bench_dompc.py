@@ -26,12 +26,19 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gc
 import json
 import math
+import multiprocessing as mp
+import os
 import sys
 import time
+import traceback
 import warnings
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any
 
@@ -43,11 +50,17 @@ import bench_controllers as bc
 
 from hilbench.control.model import NX, continuous_jacobian, discretise
 from hilbench.control.predictive import PredictiveController
+from hilbench.delay.types import DelayFeedback
 from hilbench.scenario import Scenario
 from hilbench.vehicle.state import VehicleState
 
 #: hilbench must be at least this many times faster (p50 step time ratio)
 TARGET_RATIO = 20.0
+#: timing methods: "block" (two worker processes, alternating blocks; the headline) and "step"
+#: (one process, alternating every step)
+METHODS = ("block", "step")
+#: steps per block of the block method (25 periods = 0.5 s of the 20 ms loop)
+DEFAULT_BLOCK = 25
 #: the first inputs of do-mpc and of hilbench's QP solved to a tight OSQP tolerance must agree
 #: to this (rad); at the shipped tolerance (eps 1e-4 on the scaled QP) they differ by up to
 #: ~1e-2 rad at Np 80, which is OSQP's accuracy, not a different problem (docs/benchmarks.md)
@@ -196,55 +209,301 @@ class CompareConfig:
     steps: int | None = None
     tol_rad: float = DEFAULT_TOL_RAD
     solver: str = "osqp"  # hilbench's QP backend in the timed passes
+    methods: tuple[str, ...] = METHODS  # the first one is the headline
+    block: int = DEFAULT_BLOCK
 
 
-def compare(cfg: CompareConfig) -> dict[str, Any]:
+@dataclass(frozen=True)
+class RecordedInputs:
+    """What both sides replay: the controller's (state, feedback) and u(k-1) of every step."""
+
+    inputs: list[tuple[VehicleState, DelayFeedback]]
+    last: list[float]
+
+
+@dataclass
+class Pass:
+    """One timed pass over a recording: step times (ns) and answers of both sides."""
+
+    hil_wall: npt.NDArray[np.int64]
+    hil_cpu: npt.NDArray[np.int64]
+    hil_delta: npt.NDArray[np.float64]
+    hil_failures: int
+    dm_wall: npt.NDArray[np.int64]
+    dm_cpu: npt.NDArray[np.int64]
+    dm_u: npt.NDArray[np.float64]
+    nlpsol_ms: npt.NDArray[np.float64]
+    ipopt_iters: npt.NDArray[np.int64]
+
+
+# ------------------------------------------------------------------- the two sides, by blocks
+
+
+class _HilSide:
+    """hilbench's controller over a slice of the recording (one side of a pass)."""
+
+    def __init__(self, scn: Scenario, solver: str, rec: RecordedInputs) -> None:
+        with bc.qp_backend(solver):
+            self.ctrl = bc.fresh_controller(scn)
+        n = len(rec.inputs)
+        self.rec = rec
+        self.wall, self.cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.delta = np.zeros(n)
+        self.failures = 0
+
+    def run(self, a: int, b: int) -> None:
+        """Steps a..b-1: ``PredictiveController.step``, wall and thread CPU time."""
+        ctrl, inputs = self.ctrl, self.rec.inputs
+        wclock, cclock = time.perf_counter_ns, time.thread_time_ns
+        for i in range(a, b):
+            state, fb = inputs[i]
+            w0 = wclock()
+            c0 = cclock()
+            out = ctrl.step(state, fb)
+            c1 = cclock()
+            self.wall[i] = wclock() - w0
+            self.cpu[i] = c1 - c0
+            self.delta[i] = out.delta
+            self.failures += out.failed
+
+    def result(self) -> dict[str, Any]:
+        return {
+            "wall": self.wall,
+            "cpu": self.cpu,
+            "delta": self.delta,
+            "failures": self.failures,
+        }
+
+
+class _DoMpcSide:
+    """do-mpc's ``make_step`` over a slice of the recording (the other side of a pass)."""
+
+    def __init__(self, scn: Scenario, rec: RecordedInputs) -> None:
+        self.ref = DoMpcReference(bc.fresh_controller(scn), scn.controller.np, scn.controller.nc)
+        n = len(rec.inputs)
+        self.rec = rec
+        self.wall, self.cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.u, self.nlpsol_ms = np.zeros(n), np.zeros(n)
+        self.iters = np.zeros(n, dtype=np.int64)
+
+    def run(self, a: int, b: int) -> None:
+        """Steps a..b-1 on the recorded state and u(k-1)."""
+        for i in range(a, b):
+            u, w, c, nlp_s, it = self.ref.solve(self.rec.inputs[i][0], self.rec.last[i])
+            self.u[i], self.wall[i], self.cpu[i] = u, w, c
+            self.nlpsol_ms[i], self.iters[i] = nlp_s * 1e3, it
+
+    def result(self) -> dict[str, Any]:
+        return {
+            "wall": self.wall,
+            "cpu": self.cpu,
+            "u": self.u,
+            "nlpsol_ms": self.nlpsol_ms,
+            "iters": self.iters,
+        }
+
+
+def _make_pass(hil: dict[str, Any], dm: dict[str, Any]) -> Pass:
+    return Pass(
+        hil_wall=hil["wall"],
+        hil_cpu=hil["cpu"],
+        hil_delta=hil["delta"],
+        hil_failures=int(hil["failures"]),
+        dm_wall=dm["wall"],
+        dm_cpu=dm["cpu"],
+        dm_u=dm["u"],
+        nlpsol_ms=dm["nlpsol_ms"],
+        ipopt_iters=dm["iters"],
+    )
+
+
+def _worker(conn: Connection, side: str) -> None:
+    """Entry of a persistent worker process: one side ("hilbench" or "do-mpc").
+
+    Messages (parent -> worker, each answered): ``("load", scn, solver, rec)`` keeps the
+    recording; ``("start",)`` builds a fresh controller / do-mpc problem (one pass);
+    ``("run", a, b)`` times steps a..b-1, the controller's warm state carried over from the
+    previous block; ``("result",)`` returns the pass's arrays; ``("exit",)`` ends the process.
+    Errors are sent back as ``("error", traceback)``.
+    """
+    scn: Scenario | None = None
+    solver = "osqp"
+    rec: RecordedInputs | None = None
+    runner: _HilSide | _DoMpcSide | None = None
+    while True:
+        msg = conn.recv()
+        try:
+            if msg[0] == "exit":
+                conn.send(("ok", None))
+                return
+            if msg[0] == "load":
+                scn, solver, rec = msg[1], msg[2], msg[3]
+                runner = None
+                reply: Any = None
+            elif msg[0] == "start":
+                if scn is None or rec is None:
+                    raise RuntimeError("start before load")
+                runner = None
+                gc.collect()
+                runner = _HilSide(scn, solver, rec) if side == "hilbench" else _DoMpcSide(scn, rec)
+                reply = None
+            elif msg[0] == "run":
+                if runner is None:
+                    raise RuntimeError("run before start")
+                runner.run(msg[1], msg[2])
+                reply = None
+            elif msg[0] == "result":
+                if runner is None:
+                    raise RuntimeError("result before start")
+                reply = runner.result()
+            else:
+                raise RuntimeError(f"unknown message {msg[0]!r}")
+        except Exception:  # reported to the parent, which raises
+            conn.send(("error", traceback.format_exc()))
+        else:
+            conn.send(("ok", reply))
+
+
+class WorkerPair:
+    """Two persistent spawned processes, one per side, driven block by block.
+
+    Only one of them runs at a time (the other waits on its pipe), so each sees the machine
+    the way a process that runs only its controller does, while the alternation gives both
+    the same load over time.  Use as a context manager; reusable across configurations.
+    """
+
+    SIDES = ("hilbench", "do-mpc")
+
+    def __init__(self) -> None:
+        ctx = mp.get_context("spawn")
+        self._conns: dict[str, Connection] = {}
+        self._procs: list[BaseProcess] = []
+        for side in self.SIDES:
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(target=_worker, args=(child, side), daemon=True)
+            proc.start()
+            child.close()
+            self._conns[side] = parent
+            self._procs.append(proc)
+
+    def call(self, side: str, *msg: Any) -> Any:
+        """Send one message to a side and wait for its answer."""
+        conn = self._conns[side]
+        conn.send(msg)
+        status, value = conn.recv()
+        if status != "ok":
+            raise RuntimeError(f"{side} worker failed:\n{value}")
+        return value
+
+    def passes(
+        self, scn: Scenario, rec: RecordedInputs, solver: str, reps: int, block: int
+    ) -> list[Pass]:
+        """``reps`` passes; in each, blocks of ``block`` steps alternate hilbench, do-mpc."""
+        for side in self.SIDES:
+            self.call(side, "load", scn, solver, rec)
+        n = len(rec.inputs)
+        out: list[Pass] = []
+        for _ in range(reps):
+            for side in self.SIDES:
+                self.call(side, "start")
+            for a in range(0, n, block):
+                b = min(n, a + block)
+                for side in self.SIDES:
+                    self.call(side, "run", a, b)
+            out.append(_make_pass(self.call("hilbench", "result"), self.call("do-mpc", "result")))
+        return out
+
+    def close(self) -> None:
+        for side, conn in self._conns.items():
+            with contextlib.suppress(OSError, EOFError, RuntimeError):
+                self.call(side, "exit")
+            conn.close()
+        for proc in self._procs:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.terminate()
+
+    def __enter__(self) -> WorkerPair:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def step_interleaved_pass(scn: Scenario, rec: RecordedInputs, solver: str) -> Pass:
+    """One pass in this process: every step, hilbench's ``step`` then do-mpc's ``make_step``."""
+    hil = _HilSide(scn, solver, rec)
+    dm = _DoMpcSide(scn, rec)
+    gc.collect()
+    for i in range(len(rec.inputs)):
+        hil.run(i, i + 1)
+        dm.run(i, i + 1)
+    return _make_pass(hil.result(), dm.result())
+
+
+def summarise_passes(passes: list[Pass]) -> dict[str, Any]:
+    """Percentiles of one method (medians over its passes) and the do-mpc / hilbench ratios."""
+    hw, hc = bc.summarise([p.hil_wall for p in passes]), bc.summarise([p.hil_cpu for p in passes])
+    dw, dc = bc.summarise([p.dm_wall for p in passes]), bc.summarise([p.dm_cpu for p in passes])
+    return {
+        "passes": len(passes),
+        "hilbench": {"wall": hw, "cpu": hc},
+        "dompc": {"wall": dw, "cpu": dc},
+        "hilbench_p50_ms": hw["p50_ms"],
+        "hilbench_cpu_p50_ms": hc["p50_ms"],
+        "hilbench_p99_ms": hw["p99_ms"],
+        "dompc_p50_ms": dw["p50_ms"],
+        "dompc_cpu_p50_ms": dc["p50_ms"],
+        "dompc_p99_ms": dw["p99_ms"],
+        "nlpsol_p50_ms": bc._pct(np.concatenate([p.nlpsol_ms for p in passes]), 50),
+        "ipopt_iter_p50": bc._pct(np.concatenate([p.ipopt_iters for p in passes]), 50),
+        "ratio_p50": dw["p50_ms"] / hw["p50_ms"],
+        "ratio_p99": dw["p99_ms"] / hw["p99_ms"],
+        "ratio_cpu_p50": dc["p50_ms"] / hc["p50_ms"],
+    }
+
+
+def compare(cfg: CompareConfig, pair: WorkerPair | None = None) -> dict[str, Any]:
     """Record the matched MPC's closed loop, then replay it through hilbench and do-mpc.
 
-    Each pass builds a fresh hilbench controller and a fresh do-mpc problem and, for every
-    recorded step, times hilbench's ``step`` and then do-mpc's ``make_step`` on the same state
-    and u(k-1): both see the same machine load.  Percentiles are medians over the passes.
+    Methods (``cfg.methods``, the first is the headline of the row's top-level keys):
+
+    * ``block``: two persistent worker processes (``WorkerPair``; ``pair`` if given, else
+      two started for this call), blocks of ``cfg.block`` steps alternating between them;
+    * ``step``: one process, every step hilbench's ``step`` then do-mpc's ``make_step``.
+
+    Each method makes ``cfg.reps`` passes, each with a fresh controller and do-mpc problem;
+    percentiles are medians over the passes.  The same-problem check uses every pass.
     """
+    for m in cfg.methods:
+        if m not in METHODS:
+            raise ValueError(f"methods: expected some of {METHODS}, got {m!r}")
     path = bc.SCENARIOS.get(cfg.scenario, Path(cfg.scenario))
     scn: Scenario = bc.load_config(path, matched_overrides(cfg.np), steps=cfg.steps)
-    rec = bc.record(scn)
+    full = bc.record(scn)
+    rec = RecordedInputs(inputs=full.inputs, last=full.last)
     n = len(rec.inputs)
-    hil, dm = bc.Timings(), bc.Timings()
-    solver_ms: list[float] = []
-    iters: list[int] = []
-    diffs = np.zeros(n)
-    u_dm = np.zeros(n)
-    hil_failures = 0
-    for _ in range(cfg.reps):
-        with bc.qp_backend(cfg.solver):
-            ctrl = bc.fresh_controller(scn)
-        ref = DoMpcReference(bc.fresh_controller(scn), scn.controller.np, scn.controller.nc)
-        hw, hc, dw, dc = (np.empty(n, dtype=np.int64) for _ in range(4))
-        for i, ((state, fb), last, delta) in enumerate(
-            zip(rec.inputs, rec.last, rec.deltas, strict=True)
-        ):
-            w0 = time.perf_counter_ns()
-            c0 = time.thread_time_ns()
-            out = ctrl.step(state, fb)
-            hc[i] = time.thread_time_ns() - c0
-            hw[i] = time.perf_counter_ns() - w0
-            hil.replay_max_diff_rad = max(hil.replay_max_diff_rad, abs(out.delta - delta))
-            hil_failures += out.failed
-            u, dw[i], dc[i], nlp_s, it = ref.solve(state, last)
-            solver_ms.append(nlp_s * 1e3)
-            iters.append(it)
-            diffs[i] = max(diffs[i], abs(u - delta))
-            u_dm[i] = u
-        hil.wall.append(hw)
-        hil.cpu.append(hc)
-        dm.wall.append(dw)
-        dm.cpu.append(dc)
-    hw_s, hc_s = bc.summarise(hil.wall), bc.summarise(hil.cpu)
-    dw_s, dc_s = bc.summarise(dm.wall), bc.summarise(dm.cpu)
-    ratio = dw_s["p50_ms"] / hw_s["p50_ms"]
-    max_diff = float(np.max(diffs)) if n else 0.0
-    tight_diff = verify_tight(path, cfg, rec, u_dm)
+    by_method: dict[str, list[Pass]] = {}
+    for m in cfg.methods:
+        if m == "step":
+            by_method[m] = [step_interleaved_pass(scn, rec, cfg.solver) for _ in range(cfg.reps)]
+        elif pair is not None:
+            by_method[m] = pair.passes(scn, rec, cfg.solver, cfg.reps, cfg.block)
+        else:
+            with WorkerPair() as own:
+                by_method[m] = own.passes(scn, rec, cfg.solver, cfg.reps, cfg.block)
+    passes = [p for m in cfg.methods for p in by_method[m]]
+    recorded = np.asarray(full.deltas)
+    u_dm = passes[0].dm_u
+    max_diff = max((float(np.max(np.abs(p.dm_u - recorded))) for p in passes if n), default=0.0)
+    dm_spread = max((float(np.max(np.abs(p.dm_u - u_dm))) for p in passes if n), default=0.0)
+    replay_diff = max(
+        (float(np.max(np.abs(p.hil_delta - recorded))) for p in passes if n), default=0.0
+    )
+    tight_diff = verify_tight(path, cfg, full, u_dm) if n else 0.0
     du_max = bc.fresh_controller(scn).du_max
+    methods = {m: summarise_passes(by_method[m]) for m in cfg.methods}
+    head = methods[cfg.methods[0]]
     return {
         "scenario": cfg.scenario,
         "solver": cfg.solver,
@@ -252,26 +511,22 @@ def compare(cfg: CompareConfig) -> dict[str, Any]:
         "nc": scn.controller.nc,
         "steps": n,
         "reps": cfg.reps,
-        "hilbench": {"wall": hw_s, "cpu": hc_s},
-        "dompc": {"wall": dw_s, "cpu": dc_s},
-        "hilbench_p50_ms": hw_s["p50_ms"],
-        "hilbench_p99_ms": hw_s["p99_ms"],
-        "hilbench_iter_p50": bc._pct(rec.iterations, 50),
-        "dompc_p50_ms": dw_s["p50_ms"],
-        "dompc_p99_ms": dw_s["p99_ms"],
-        "nlpsol_p50_ms": bc._pct(solver_ms, 50),
-        "ipopt_iter_p50": bc._pct(iters, 50),
-        "ratio_p50": ratio,
-        "ratio_p99": dw_s["p99_ms"] / hw_s["p99_ms"],
-        "ratio_cpu_p50": dc_s["p50_ms"] / hc_s["p50_ms"],
-        "max_abs_u_rad": float(np.max(np.abs(rec.deltas))) if n else 0.0,
+        "block": cfg.block,
+        "headline": cfg.methods[0],
+        **head,
+        "methods": methods,
+        "hilbench_iter_p50": bc._pct(full.iterations, 50),
+        "max_abs_u_rad": float(np.max(np.abs(recorded))) if n else 0.0,
         "max_u0_diff_rad": max_diff,
         "max_u0_diff_rel_du_max": max_diff / du_max,
         "max_u0_diff_tight_rad": tight_diff,
-        "hilbench_failures": hil_failures // max(1, cfg.reps),
-        "replay_max_diff_rad": hil.replay_max_diff_rad,
+        "dompc_pass_spread_rad": dm_spread,
+        "hilbench_failures": max(p.hil_failures for p in passes),
+        "replay_max_diff_rad": replay_diff,
+        "loadavg_1min": os.getloadavg()[0],
         "same_problem": "PASS" if tight_diff < cfg.tol_rad else "FAIL",
-        "speed_verdict": "PASS" if ratio >= TARGET_RATIO else "FAIL",
+        "speed_verdict": "PASS" if head["ratio_p50"] >= TARGET_RATIO else "FAIL",
+        "speed_verdict_cpu": "PASS" if head["ratio_cpu_p50"] >= TARGET_RATIO else "FAIL",
     }
 
 
@@ -296,28 +551,40 @@ def verify_tight(
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
+    """One line per (configuration, method); the headline method first."""
     head = (
-        f"{'scenario':<17} {'Np':>2} {'Nc':>2} {'steps':>5} {'hil p50':>7} {'hil p99':>7} "
-        f"{'dm p50':>7} {'dm p99':>7} {'nlpsol':>7} {'ipopt it':>8} {'ratio':>5} "
-        f"{'cpu ratio':>9} {'|du0| shipped':>13} {'|du0| tight':>11}  same / >=20x"
+        f"{'scenario':<17} {'Np':>2} {'Nc':>2} {'steps':>5} {'method':<6} {'hil p50':>7} "
+        f"{'hil cpu':>7} {'hil p99':>7} {'dm p50':>7} {'dm cpu':>7} {'dm p99':>7} "
+        f"{'nlpsol':>7} {'it':>2} {'ratio':>5} {'cpu ratio':>9} {'|du0| shipped':>13} "
+        f"{'|du0| tight':>11}  same / >=20x wall/cpu"
     )
     lines = [
-        "ms per step, wall clock (medians over passes); dm: do-mpc make_step; nlpsol: its "
-        "CasADi/IPOPT call; ratio: dm p50 / hil p50; |du0|: max first-input difference to "
-        "do-mpc, rad, with hilbench's shipped OSQP tolerance and with eps 1e-8 (same: tight "
-        f"< {DEFAULT_TOL_RAD:g})",
+        "ms per step (medians over passes); method: block = two worker processes, blocks "
+        "alternating; step = one process, every step hilbench then do-mpc; hil/dm p50, p99: "
+        "wall clock, cpu: thread CPU p50; dm: do-mpc make_step; nlpsol: its CasADi/IPOPT "
+        "call (wall); it: IPOPT iterations p50; ratio: dm p50 / hil p50 (wall, then CPU); "
+        "|du0|: max first-input difference to do-mpc, rad, with hilbench's shipped OSQP "
+        f"tolerance and with eps 1e-8 (same: tight < {DEFAULT_TOL_RAD:g}); verdicts on the "
+        "first method's wall and CPU ratios",
         head,
         "-" * len(head),
     ]
     for r in rows:
-        lines.append(
-            f"{r['scenario']:<17} {r['np']:>2} {r['nc']:>2} {r['steps']:>5} "
-            f"{r['hilbench_p50_ms']:>7.3f} {r['hilbench_p99_ms']:>7.3f} "
-            f"{r['dompc_p50_ms']:>7.2f} {r['dompc_p99_ms']:>7.2f} {r['nlpsol_p50_ms']:>7.2f} "
-            f"{r['ipopt_iter_p50']:>8.0f} {r['ratio_p50']:>5.1f} {r['ratio_cpu_p50']:>9.1f} "
-            f"{r['max_u0_diff_rad']:>13.2e} {r['max_u0_diff_tight_rad']:>11.2e}  "
-            f"{r['same_problem']} / {r['speed_verdict']}"
-        )
+        for k, (name, m) in enumerate(r["methods"].items()):
+            lead = f"{r['scenario']:<17} {r['np']:>2} {r['nc']:>2} {r['steps']:>5}"
+            tail = (
+                f"{r['max_u0_diff_rad']:>13.2e} {r['max_u0_diff_tight_rad']:>11.2e}  "
+                f"{r['same_problem']} / {r['speed_verdict']}/{r['speed_verdict_cpu']}"
+            )
+            if k:
+                lead, tail = " " * len(lead), ""
+            lines.append(
+                f"{lead} {name:<6} {m['hilbench_p50_ms']:>7.3f} {m['hilbench_cpu_p50_ms']:>7.3f} "
+                f"{m['hilbench_p99_ms']:>7.3f} {m['dompc_p50_ms']:>7.2f} "
+                f"{m['dompc_cpu_p50_ms']:>7.2f} {m['dompc_p99_ms']:>7.2f} "
+                f"{m['nlpsol_p50_ms']:>7.2f} {m['ipopt_iter_p50']:>2.0f} {m['ratio_p50']:>5.1f} "
+                f"{m['ratio_cpu_p50']:>9.1f} {tail}".rstrip()
+            )
     return "\n".join(lines)
 
 
@@ -335,7 +602,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     p.add_argument("--scenarios", nargs="+", default=list(bc.SCENARIOS), help="names or paths")
     p.add_argument("--np", nargs="+", type=int, default=list(bc.DEFAULT_NP), dest="nps")
-    p.add_argument("--reps", type=int, default=1, help="interleaved passes per configuration")
+    p.add_argument("--reps", type=int, default=1, help="passes per configuration and method")
     p.add_argument("--steps", type=int, default=None, help="cap the run length (periods)")
     p.add_argument("--tol", type=float, default=DEFAULT_TOL_RAD, help="max |u0| difference, rad")
     p.add_argument(
@@ -344,30 +611,51 @@ def main(argv: list[str] | None = None) -> int:
         default="osqp",
         help="hilbench's QP backend in the timed passes (the tight check stays OSQP)",
     )
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        choices=METHODS,
+        default=list(METHODS),
+        help="block: two worker processes, alternating blocks (the headline); step: one "
+        "process, alternating every step; the first one given is the verdict's",
+    )
+    p.add_argument("--block", type=int, default=DEFAULT_BLOCK, help="steps per block")
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
+    if args.reps < 1 or args.block < 1:
+        p.error("--reps and --block must be >= 1")
     t0 = time.perf_counter()
-    rows = [
-        compare(
-            CompareConfig(
-                scenario=s,
-                np=n,
-                reps=args.reps,
-                steps=args.steps,
-                tol_rad=args.tol,
-                solver=args.solver,
-            )
+    load0 = os.getloadavg()[0]
+    configs = [
+        CompareConfig(
+            scenario=s,
+            np=n,
+            reps=args.reps,
+            steps=args.steps,
+            tol_rad=args.tol,
+            solver=args.solver,
+            methods=tuple(dict.fromkeys(args.methods)),
+            block=args.block,
         )
         for s in args.scenarios
         for n in args.nps
     ]
+    if "block" in args.methods:
+        with WorkerPair() as pair:
+            rows = [compare(c, pair) for c in configs]
+    else:
+        rows = [compare(c) for c in configs]
     ver = versions()
     print(
         f"do-mpc {ver['do_mpc']}, CasADi {ver['casadi']} (IPOPT, MUMPS); hilbench QP: "
-        f"{args.solver}; times in ms per step"
+        f"{args.solver}; block {args.block} steps; times in ms per step"
     )
     print(format_table(rows))
-    print(f"\n{len(rows)} configurations in {time.perf_counter() - t0:.0f} s")
+    loads = [load0] + [r["loadavg_1min"] for r in rows]
+    print(
+        f"\n{len(rows)} configurations in {time.perf_counter() - t0:.0f} s, "
+        f"1-minute load average {min(loads):.1f}-{max(loads):.1f}"
+    )
     if args.json is not None:
         doc = {"environment": {**bc.environment(), **ver}, "rows": rows}
         args.json.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")

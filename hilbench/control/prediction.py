@@ -30,7 +30,14 @@ import numpy.typing as npt
 
 from hilbench.control.model import NX, DiscreteModel
 
-__all__ = ["InputModel", "Prediction", "StackedPrediction", "predict", "predict_stacked"]
+__all__ = [
+    "InputModel",
+    "Prediction",
+    "StackedPrediction",
+    "predict",
+    "predict_stacked",
+    "stacked_index",
+]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.intp]
@@ -58,16 +65,64 @@ class Prediction:
 
 @dataclass(frozen=True, slots=True)
 class StackedPrediction:
-    """M models' predictions side by side; block m is columns m (1+Nc) .. (m+1)(1+Nc) - 1.
+    """M models' predictions in the layout the controller consumes (block m: 1 + Nc columns).
 
-    ``xs[j, :, m*(1+Nc)]`` is x0[j] of model m and ``xs[j, :, m*(1+Nc)+1+l]`` its xz[j, :, l]
-    (j = 0..Np); ``us[j]`` holds u0[j] and uz[j, :] of each model the same way (j = 0..Np-1).
+    The full layout ``xs[j, :, m*(1+Nc)]`` = x0[j] of model m and ``xs[j, :, m*(1+Nc)+1+l]`` =
+    its xz[j, :, l] (j = 0..Np) is not stored: move l acts from period l on exactly as move 0
+    acts from period 0 (u(j) = u(-1) + sum_{l<=min(j,Nc-1)} du_l), so xz[j, :, l] =
+    xz[j-l, :, 0] for j >= l and 0 before.  ``xr`` holds only x0 and the response to move 0 of
+    each model (columns 2m, 2m+1), plus one zero row at index Np+1 that the gathers use for
+    the zero entries; ``take(index)`` gathers any part of the full layout with an index from
+    ``stacked_index``.  ``us[j]`` holds u0[j] and uz[j, :] of each model in the full layout
+    (j = 0..Np-1).
     """
 
-    xs: FloatArray  # (Np+1, NX, M (1+Nc))
+    xr: FloatArray  # (Np+2, NX, 2M); row Np+1 is zero
     us: FloatArray  # (Np, M (1+Nc))
     models: int
     nc: int
+
+    def take(self, index: IntArray) -> FloatArray:
+        """Entries of the full layout at ``index`` (from ``stacked_index``)."""
+        return np.asarray(self.xr.reshape(-1).take(index), dtype=np.float64)
+
+    @property
+    def xs(self) -> FloatArray:
+        """The full layout, (Np+1, NX, M (1+Nc)) (a gathered copy)."""
+        np_ = self.xr.shape[0] - 2
+        return self.take(
+            stacked_index(np_, self.nc, self.models, tuple(range(np_ + 1)), tuple(range(NX)))
+        )
+
+
+@functools.lru_cache(maxsize=256)
+def stacked_index(
+    np_: int,
+    nc: int,
+    nm: int,
+    rows: tuple[int, ...],
+    states: tuple[int, ...],
+    models: int | None = None,
+) -> IntArray:
+    """Index into ``StackedPrediction.xr`` (flat) of ``xs[rows][:, states][:, :, :W]``.
+
+    Shape (len(rows), len(states), W) with W = ``models`` (default all M) times (1 + Nc):
+    column m (1+Nc) of row j is xr[j, s, 2m], column m (1+Nc) + 1 + l is xr[j-l, s, 2m+1]
+    for j >= l and the zero row (index Np+1) for j < l.
+    """
+    n2 = 2 * nm
+    mo = nm if models is None else models
+    j = np.asarray(rows, dtype=np.intp)[:, None, None, None]
+    s = np.asarray(states, dtype=np.intp)[None, :, None, None]
+    m = np.arange(mo)[None, None, :, None]
+    c = np.arange(1 + nc)[None, None, None, :]
+    src_row = np.where(c == 0, j, j - (c - 1))
+    src_row = np.where(src_row < 0, np_ + 1, src_row)
+    col = 2 * m + np.minimum(c, 1)
+    idx = ((src_row * NX + s) * n2 + col).reshape(len(rows), len(states), mo * (1 + nc))
+    out = np.ascontiguousarray(idx, dtype=np.intp)
+    out.setflags(write=False)
+    return out
 
 
 @functools.lru_cache(maxsize=256)
@@ -128,12 +183,12 @@ def predict_stacked(
     now, whose constant part is u(-1)), the gradient part the cumulative sum of Gamma over the
     moves already made.  Gamma and w are handled together as NX+1 columns, and the drive of
     every period is gathered with one precomputed index.  The state recursion
-    x(j+1) = Ad x(j) + drive(j) advances all M (1+Nc) columns with one 6 x 6 matrix product
-    per period, into preallocated rows.
+    x(j+1) = Ad x(j) + drive(j) advances only x0 and the response to move 0 of each model (2M
+    columns; move l's response is that one shifted by l periods, ``StackedPrediction``) with
+    one 6 x 6 matrix product per period, into preallocated rows.
     """
     nm, d1 = weights.shape
     d = d1 - 1
-    width = 1 + nc
     last = past[0]
     gw = np.concatenate([gammas, weights[:, :, None]], axis=2)  # (M, D+1, NX+1)
     cgw = np.cumsum(gw, axis=1)  # cgw[m, j] = sum of gw[m, :j+1] (sequential order)
@@ -145,18 +200,37 @@ def predict_stacked(
     known[k] = cgw[:, -1] * last  # every period from K on
     known[:, :, :NX] += model.cd
     src = np.concatenate(([0.0], cgw.ravel(), known.ravel()))
-    both = src.take(_drive_index(np_, nc, nm, d1))  # (Np, NX+1, M (1+Nc))
-    xs = np.empty((np_ + 1, NX, nm * width))
-    xs[0] = 0.0
-    xs[0, :, 0::width] = x0[:, None]
+    u_idx, drive_idx = _split_drive_index(np_, nc, nm, d1)
+    us = src.take(u_idx)  # (Np, M (1+Nc)): u_bar in the full layout
+    # only x0 and the response to move 0 are propagated (the other moves' responses are its
+    # shifts, StackedPrediction): columns 2m, 2m+1 of model m
+    drive_n = src.take(drive_idx)  # (Np, NX, 2M)
+    xr = np.empty((np_ + 2, NX, 2 * nm))
+    xr[0] = 0.0
+    xr[0, :, 0::2] = x0[:, None]
+    xr[np_ + 1] = 0.0
     ad = model.ad
     mm, add = np.matmul, np.add
-    rows = list(xs)
-    buf = np.empty((NX, nm * width))
-    for j, drive in enumerate(both[:, :NX]):
+    rows = list(xr)
+    buf = np.empty((NX, 2 * nm))
+    for j, drive in enumerate(drive_n):
         mm(ad, rows[j], out=buf)
         add(buf, drive, out=rows[j + 1])
-    return StackedPrediction(xs=xs, us=both[:, NX], models=nm, nc=nc)
+    return StackedPrediction(xr=xr, us=us, models=nm, nc=nc)
+
+
+@functools.lru_cache(maxsize=256)
+def _split_drive_index(np_: int, nc: int, nm: int, d1: int) -> tuple[IntArray, IntArray]:
+    """``_drive_index`` split: the u_bar row (Np, M (1+Nc)) and the state drive of columns
+    m (1+Nc) and m (1+Nc) + 1 (x0 and move 0 of each model), (Np, NX, 2M)."""
+    full = _drive_index(np_, nc, nm, d1)
+    w = 1 + nc
+    cols = np.sort(np.concatenate([np.arange(nm) * w, np.arange(nm) * w + 1]))
+    u_idx = np.ascontiguousarray(full[:, NX])
+    drive_idx = np.ascontiguousarray(full[:, :NX][:, :, cols])
+    u_idx.setflags(write=False)
+    drive_idx.setflags(write=False)
+    return u_idx, drive_idx
 
 
 def predict(
@@ -183,10 +257,11 @@ def predict(
     padded[: past.size] = past
     sp = predict_stacked(model, gammas, weights, x0, padded, np_, nc)
     width = 1 + nc
+    xs = sp.xs
     return [
         Prediction(
-            x0=sp.xs[:, :, m * width],
-            xz=sp.xs[:, :, m * width + 1 : (m + 1) * width],
+            x0=xs[:, :, m * width],
+            xz=xs[:, :, m * width + 1 : (m + 1) * width],
             u0=sp.us[:, m * width],
             uz=sp.us[:, m * width + 1 : (m + 1) * width],
         )

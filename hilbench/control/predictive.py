@@ -42,7 +42,12 @@ from hilbench.control.model import (
     delayed_input_gammas,
     discretise,
 )
-from hilbench.control.prediction import InputModel, StackedPrediction, predict_stacked
+from hilbench.control.prediction import (
+    InputModel,
+    StackedPrediction,
+    predict_stacked,
+    stacked_index,
+)
 from hilbench.control.qp import DaqpQp, DenseQp, QpSolver
 from hilbench.delay.types import DelayFeedback
 from hilbench.scenario.model import ControllerConfig
@@ -56,7 +61,6 @@ IntArray = npt.NDArray[np.intp]
 DelayModel = Literal["none", "fixed", "uncertain"]
 G = 9.81
 _SOLVERS: dict[str, type[DenseQp] | type[DaqpQp]] = {"osqp": DenseQp, "daqp": DaqpQp}
-_PSI_Y = slice(IDX_PSI, IDX_Y + 1, IDX_Y - IDX_PSI)  # rows psi and Y, as a basic slice
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,6 +108,9 @@ class _Shape:
     neg_bounds: FloatArray  # (L, 1) its negation
     rows_x: IntArray  # (K,) rows of xs at the constraint points (j = pts + 1)
     rows_u: IntArray  # (K,) rows of us: the input applied after x(j)
+    ix_cost: IntArray  # (Np, 2, 1+Nc) StackedPrediction.take: psi, Y of model 0, j = 1..Np
+    ix_r: IntArray  # (K, M (1+Nc)) StackedPrediction.take: r at the constraint points
+    ix_vy: IntArray  # (K, M (1+Nc)) the same for vy
     steps: FloatArray  # (Np,) 1, 2, ..., Np
     qw: FloatArray  # (2 Np,) output weights q_yaw, q_y, q_yaw, ...
     r_eye: FloatArray  # (Nc, Nc) r_du * I
@@ -223,6 +230,7 @@ class PredictiveController:
         bounds = np.array([self.ay_max, *(per_model * (models if hard else 0))])[:, None]
         qw = np.tile([cfg.q_yaw, cfg.q_y], np_)
         arrays = [a, lo, hi, bounds, qw]
+        rows_x = tuple(int(j) for j in pts + 1)
         sh = _Shape(
             np_=np_,
             nc=nc,
@@ -234,6 +242,9 @@ class PredictiveController:
             bounds=bounds,
             neg_bounds=-bounds,
             rows_x=np.asarray(pts + 1, dtype=np.intp),
+            ix_cost=stacked_index(np_, nc, models, tuple(range(1, np_ + 1)), (IDX_PSI, IDX_Y), 1),
+            ix_r=stacked_index(np_, nc, models, rows_x, (IDX_R,))[:, 0],
+            ix_vy=stacked_index(np_, nc, models, rows_x, (IDX_VY,))[:, 0],
             rows_u=np.asarray(np.minimum(pts + 1, np_ - 1), dtype=np.intp),
             steps=self._steps(np_),
             qw=qw,
@@ -389,8 +400,6 @@ class PredictiveController:
         cfg = self.cfg
         sh = self._shape(np_, nc, weights.shape[0])
         sp = predict_stacked(model, gammas, weights, x, past, np_, nc)
-        xs = sp.xs
-        width = 1 + nc
         vx = max(state.vx, 1.0)
         # references at the predicted longitudinal positions (Eq. 10's Y_ref)
         if refs is not None:  # evaluated with the horizon (step)
@@ -402,8 +411,9 @@ class PredictiveController:
                 yref = np.column_stack([heading_r, y_r])
             else:
                 yref = np.column_stack([self.track.heading(xr), self.track.y(xr)])
-        out0 = xs[1:, _PSI_Y, 0]  # (Np, 2) model 0's constant part (a view)
-        theta = xs[1:, _PSI_Y, 1:width].reshape(2 * np_, nc)  # a C-ordered copy
+        cost = sp.take(sh.ix_cost)  # (Np, 2, 1+Nc): psi, Y of model 0 at j = 1..Np
+        out0 = cost[:, :, 0]  # (Np, 2) its constant part (a view)
+        theta = cost[:, :, 1:].reshape(2 * np_, nc)  # a C-ordered copy
         err = (out0 - yref).reshape(-1)
         qt = theta.T * sh.qw
         nz = nc + 2
@@ -456,17 +466,16 @@ class PredictiveController:
         """
         nc = sh.nc
         width = 1 + nc
-        xs = sp.xs
         bounds = sh.bounds
         n_lim = bounds.shape[0]
         k = sh.rows_x.size
-        r_blk = xs[sh.rows_x, IDX_R, :]  # (K, M (1+Nc))
+        r_blk = sp.take(sh.ix_r)  # (K, M (1+Nc))
         lim = np.empty((n_lim, k, width))
         np.multiply(r_blk[:, :width], vx, out=lim[0])
         if n_lim > 1:
             nm = sp.models
             lf, lr = self.params.lf, self.params.lr
-            vy_blk = xs[sh.rows_x, IDX_VY, :]
+            vy_blk = sp.take(sh.ix_vy)
             ub_blk = sp.us[sh.rows_u]
             per = lim[1:].reshape(nm, 3, k, width)
             shp = (k, nm, width)

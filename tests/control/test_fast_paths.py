@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from hilbench.control import prediction as pm
 from hilbench.control.delay_estimator import DelayEstimator, _quantile_linear
 from hilbench.control.model import (
     ModelParams,
@@ -20,7 +21,7 @@ from hilbench.control.model import (
     discretise,
     input_gamma,
 )
-from hilbench.control.prediction import InputModel, predict, predict_stacked
+from hilbench.control.prediction import InputModel, predict, predict_stacked, stacked_index
 from hilbench.control.registry import make_controller
 from hilbench.delay.types import ArrivalReport, DelayFeedback, LatchReport
 from hilbench.scenario.model import ControllerConfig, DelayEstimatorConfig
@@ -136,6 +137,79 @@ def test_predict_pads_models_of_different_depth() -> None:
         np.testing.assert_array_equal(pred.uz, alone.uz)
     sp = predict_stacked(model, deep.gammas[None], deep.weights[None], x0, past, 15, 4)
     assert sp.xs.shape == (16, 6, 5) and sp.us.shape == (15, 5)
+
+
+def _wide_recursion(
+    model_ad: np.ndarray, drive: np.ndarray, x0: np.ndarray, nm: int, width: int
+) -> np.ndarray:
+    """The recursion over all M (1+Nc) columns (the code before the shifted responses)."""
+    np_ = drive.shape[0]
+    xs = np.zeros((np_ + 1, 6, nm * width))
+    xs[0, :, 0::width] = x0[:, None]
+    buf = np.empty((6, nm * width))
+    for j in range(np_):
+        np.matmul(model_ad, xs[j], out=buf)
+        np.add(buf, drive[j], out=xs[j + 1])
+    return xs
+
+
+@pytest.mark.parametrize(("np_", "nc", "nm"), [(15, 4, 1), (30, 8, 3), (80, 20, 3), (7, 7, 2)])
+def test_shifted_responses_equal_the_full_recursion(np_: int, nc: int, nm: int) -> None:
+    """Move l's response is move 0's shifted by l periods: bit for bit the wide recursion."""
+    rng = np.random.default_rng(np_ + nc + nm)
+    x0 = np.array([0.1, 25.0, 0.02, 0.03, 0.4, 5.0])
+    a, b, c = continuous_jacobian(P, x0, 0.01)
+    model = discretise(a, b, c, TS)
+    d1 = 4
+    weights = rng.dirichlet(np.ones(d1), size=nm)
+    gammas = weights[:, :, None] * model.bd[None, None, :]
+    past = rng.normal(scale=0.02, size=d1 + 1)
+    sp = predict_stacked(model, gammas, weights, x0, past, np_, nc)
+    width = 1 + nc
+    # the drive of every full-layout column, from the definition (module docstring)
+    gw = np.concatenate([gammas, weights[:, :, None]], axis=2)
+    cgw = np.cumsum(gw, axis=1)
+    drive = np.zeros((np_, 7, nm * width))
+    for m in range(nm):
+        for j in range(np_):
+            known = sum(gw[m, i] * (past[0] if i <= j else past[i - j - 1]) for i in range(d1))
+            drive[j, :, m * width] = known + np.r_[model.cd, 0.0]
+            for mv in range(nc):
+                if j >= mv:
+                    drive[j, :, m * width + 1 + mv] = cgw[m, min(j - mv, d1 - 1)]
+    np.testing.assert_allclose(sp.us, drive[:, 6], rtol=1e-13, atol=1e-15)
+    # the wide recursion over the module's own drive (same src, same gather) gives the same bits
+    u_idx, drive_idx = pm._split_drive_index(np_, nc, nm, d1)
+    full_idx = pm._drive_index(np_, nc, nm, d1)
+    k = min(np_, d1)
+    known = np.empty((k + 1, nm, 7))
+    for j in range(k):
+        known[j] = cgw[:, j] * past[0] + past[: d1 - 1 - j] @ gw[:, j + 1 :]
+    known[k] = cgw[:, -1] * past[0]
+    known[:, :, :6] += model.cd
+    src = np.concatenate(([0.0], cgw.ravel(), known.ravel()))
+    wide = _wide_recursion(model.ad, src.take(full_idx)[:, :6], x0, nm, width)
+    np.testing.assert_array_equal(sp.xs, wide)
+    np.testing.assert_array_equal(sp.us, src.take(u_idx))
+    assert drive_idx.shape == (np_, 6, 2 * nm)
+
+
+def test_stacked_index_gathers_rows_states_and_models() -> None:
+    x0 = np.array([0.1, 25.0, 0.02, 0.03, 0.4, 5.0])
+    a, b, c = continuous_jacobian(P, x0, 0.01)
+    model = discretise(a, b, c, TS)
+    nm, np_, nc = 3, 20, 5
+    weights = np.array([[0.5, 0.5], [0.2, 0.8], [0.9, 0.1]])
+    gammas = weights[:, :, None] * model.bd[None, None, :]
+    sp = predict_stacked(model, gammas, weights, x0, np.array([0.01, -0.02, 0.0]), np_, nc)
+    xs = sp.xs
+    rows = (1, 4, 9, 20)
+    got = sp.take(stacked_index(np_, nc, nm, rows, (3, 0)))
+    np.testing.assert_array_equal(got, xs[list(rows)][:, [3, 0]])
+    cost = sp.take(stacked_index(np_, nc, nm, tuple(range(1, np_ + 1)), (2, 4), 1))
+    np.testing.assert_array_equal(cost, xs[1:, 2:5:2, : 1 + nc])
+    assert np.all(xs[:nc, :, 1 + nc - 1][: nc - 1] == 0.0)  # the last move acts from j = Nc-1
+    assert sp.xr.shape == (np_ + 2, 6, 2 * nm) and not np.any(sp.xr[-1])
 
 
 def _loop(kind: str, cfg: ControllerConfig, path: SinePath, periods: int = 150) -> list[float]:

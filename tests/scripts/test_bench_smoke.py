@@ -95,15 +95,41 @@ def test_dompc_solves_the_same_problem() -> None:
     pytest.importorskip("do_mpc")
     pytest.importorskip("casadi")
     bd = _load("bench_dompc")
-    # 200 periods at 120 km/h reach the first lane change: the inputs are not trivially 0
-    row = bd.compare(bd.CompareConfig(scenario="paper-dlc-120", np=10, reps=1, steps=200))
+    # 200 periods at 120 km/h reach the first lane change: the inputs are not trivially 0;
+    # both methods: block (two spawned workers, 40-step blocks) first, then per-step
+    cfg = bd.CompareConfig(scenario="paper-dlc-120", np=10, reps=1, steps=200, block=40)
+    row = bd.compare(cfg)
     assert row["steps"] == 200 and row["nc"] == 2
     assert row["max_abs_u_rad"] > 1e-3
     assert row["max_u0_diff_tight_rad"] < 1e-5  # OSQP at eps 1e-8 vs IPOPT
     assert row["max_u0_diff_rad"] < 1e-3  # the shipped OSQP tolerance
     assert row["same_problem"] == "PASS"
-    assert row["dompc_p50_ms"] > 0.0 and row["hilbench_p50_ms"] > 0.0
+    assert row["replay_max_diff_rad"] <= 1e-9  # both methods replay the closed loop exactly
+    assert row["dompc_pass_spread_rad"] < 1e-9  # do-mpc answers the same in both methods
+    assert row["headline"] == "block" and list(row["methods"]) == ["block", "step"]
+    for m in row["methods"].values():
+        assert m["passes"] == 1
+        assert m["dompc_p50_ms"] > 0.0 and m["hilbench_cpu_p50_ms"] > 0.0
+        assert m["ratio_cpu_p50"] == pytest.approx(m["dompc_cpu_p50_ms"] / m["hilbench_cpu_p50_ms"])
     assert row["ratio_p50"] == pytest.approx(row["dompc_p50_ms"] / row["hilbench_p50_ms"])
+    assert row["ratio_p50"] == row["methods"]["block"]["ratio_p50"]
+    assert "block" in bd.format_table([row]) and "step" in bd.format_table([row])
+
+
+def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
+    pytest.importorskip("do_mpc")
+    bd = _load("bench_dompc")
+    cfg = bd.CompareConfig(scenario="followable-dlc-80", np=6, reps=2, steps=12, methods=("block",))
+    with bd.WorkerPair() as pair:
+        rows = [bd.compare(cfg, pair), bd.compare(cfg, pair)]
+        with pytest.raises(RuntimeError, match="run before start"):
+            pair.call("hilbench", "load", None, "osqp", None)
+            pair.call("hilbench", "run", 0, 1)
+    for row in rows:
+        assert list(row["methods"]) == ["block"] and row["methods"]["block"]["passes"] == 2
+        assert row["same_problem"] == "PASS"
+    with pytest.raises(ValueError, match="methods"):
+        bd.compare(bd.CompareConfig(scenario="followable-dlc-80", np=6, methods=("bulk",)))
 
 
 def test_unknown_qp_backend_is_refused(bc: ModuleType) -> None:
