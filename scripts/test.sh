@@ -61,7 +61,8 @@ else
     before=$fail
     if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
         tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
-            .venv/bin/python -m pytest -q -p no:cacheprovider -m vcan tests/vcan tests/nodes
+            .venv/bin/python -m pytest -q -p no:cacheprovider --timeout 900 -m vcan \
+            tests/vcan tests/nodes
         rc=$?
         if [ $rc -eq 3 ] && [ "${CI:-}" != "true" ]; then
             echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"

@@ -50,6 +50,12 @@ def _prefix(iface: str) -> Iterator[list[str]]:
         yield []
 
 
+STOP_QUIET_S = 10.0
+"""After the plant's STOP, a node (the recorder: since its last log line) may take this long, s."""
+STOP_MAX_S = 600.0
+"""... and the recorder, catching up with a backlog, at most this long in all, s."""
+
+
 def run_processes(
     out_dir: Path,
     base_dir: Path | None,
@@ -109,6 +115,9 @@ def run_processes(
                     plant.stdin.write("GO\n")
                     plant.stdin.flush()
                     _monitor(procs, sel, out_dir, progress, hang_s, outcome)
+                # the sidecar (e.g. a fuzzer) has stopped: the run ended with the plant
+                if outcome.failure is None and procs["plant"].returncode == 0:
+                    _await_rest(procs, out_dir, outcome)
         except KeyboardInterrupt:
             outcome.interrupted = True
         _stop_processes(procs, outcome)
@@ -206,18 +215,36 @@ def _monitor(
             else:
                 stopped_since.pop(role, None)
         if codes["plant"] == 0:
-            end = time.monotonic() + 10.0
-            while time.monotonic() < end and any(p.poll() is None for p in procs.values()):
-                time.sleep(0.05)
-            late = [r for r, p in procs.items() if p.poll() is None]
-            if late:
-                outcome.fail(f"{', '.join(late)} did not stop after the plant's STOP")
-                return
-            bad = [r for r, p in procs.items() if p.returncode != 0]
-            if bad:
-                code = procs[bad[0]].returncode
-                outcome.fail(f"{bad[0]} failed ({describe_exit(code)}){_tail(out_dir, bad[0])}")
             return
+
+
+def _await_rest(procs: dict[str, subprocess.Popen[str]], out_dir: Path, outcome: Outcome) -> None:
+    """After the plant's STOP: wait for the other nodes to end by themselves.
+
+    A node gets :data:`STOP_QUIET_S` after the STOP; the recorder gets that long after the
+    last line it wrote, so a recorder still catching up with a backlog (a flood of foreign
+    frames on a slow machine) is not mistaken for a hung one -- up to :data:`STOP_MAX_S`.
+    """
+    log = out_dir / "bus.log"
+    start = last = time.monotonic()
+    size = -1
+    while any(p.poll() is None for p in procs.values()):
+        now = time.monotonic()
+        with contextlib.suppress(OSError):
+            grown = log.stat().st_size
+            if grown != size:
+                size, last = grown, now
+        recorder_only = all(p.poll() is not None for r, p in procs.items() if r != "recorder")
+        quiet_since = last if recorder_only else start
+        if now - quiet_since > STOP_QUIET_S or now - start > STOP_MAX_S:
+            late = [r for r, p in procs.items() if p.poll() is None]
+            outcome.fail(f"{', '.join(late)} did not stop after the plant's STOP")
+            return
+        time.sleep(0.05)
+    bad = [r for r, p in procs.items() if p.returncode != 0]
+    if bad:
+        code = procs[bad[0]].returncode
+        outcome.fail(f"{bad[0]} failed ({describe_exit(code)}){_tail(out_dir, bad[0])}")
 
 
 def _stop_processes(procs: dict[str, subprocess.Popen[str]], outcome: Outcome) -> None:

@@ -17,6 +17,7 @@ is in the log.
 
 from __future__ import annotations
 
+import socket
 import time
 from collections import OrderedDict
 from pathlib import Path
@@ -47,7 +48,35 @@ DRAIN_MAX_S = 2.0
 """... but no longer than this (s)."""
 
 
+RCVBUF_BYTES = 8 << 20
+"""Receive buffer the recorder asks for on a socket bus (bytes): a flood of foreign frames (a
+fuzzer at 1 kHz) or a slow machine must make the recorder late, never make the kernel drop."""
+
+
+def _enlarge_rcvbuf(bus: can.BusABC) -> int | None:
+    """Give ``bus``'s socket (socketcan) :data:`RCVBUF_BYTES`; the size it got, None if none.
+
+    ``SO_RCVBUFFORCE`` (root) goes past ``net.core.rmem_max``; else ``SO_RCVBUF`` up to it.
+    """
+    sock = getattr(bus, "socket", None)
+    if not isinstance(sock, socket.socket):
+        return None
+    for opt in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+        if opt is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, opt, RCVBUF_BYTES)
+            break
+        except OSError:
+            continue
+    return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+
+
 class Recorder(Node):
+    #: It logs every frame but reads only these (the log clock and the STOP check): the rest
+    #: are written undecoded, which keeps the recorder ahead of a flood of foreign frames.
+    decode_only = ("VEH_Stamp", "GW_Diag", "SBW_Status", "CLK_Tick", "SBW_TargetAngle")
+
     def __init__(
         self,
         scenario: Scenario,
@@ -58,6 +87,7 @@ class Recorder(Node):
         **kw: Any,
     ) -> None:
         super().__init__(scenario, bus, **kw)
+        self.rcvbuf = _enlarge_rcvbuf(bus)
         lockstep = scenario.clock.mode == "lockstep"
         self.writer = CandumpLogWriter(
             path, channel_name, clock=(lambda: self._t) if lockstep else None, flush_every=1
