@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 import threading
 from pathlib import Path
 from typing import Annotated, Any
@@ -65,6 +64,9 @@ def node(
         )
     out.mkdir(parents=True, exist_ok=True)
     bus = open_bus(iface, channel)
+    # the launcher protocol (READY, PROGRESS, GO) as the node processes speak it
+    from hilbench.nodes.process import _progress, _say, _wait_go
+
     go = threading.Event()
     extra: dict[str, Any] = {}
     if role == "plant":
@@ -95,21 +97,3 @@ def node(
             json.dumps(node_stats(n), sort_keys=True), encoding="utf-8"
         )
         n.close()
-
-
-def _wait_go(go: threading.Event) -> None:
-    for line in sys.stdin:
-        if line.strip() == "GO":
-            go.set()
-            return
-
-
-def _progress(k: int, n: int, _state: object) -> None:
-    if k % 10 == 0 or k == n:
-        _say("PROGRESS", str(k), str(n))
-
-
-def _say(*words: str) -> None:
-    """One line of the launcher protocol on stdout (READY, PROGRESS)."""
-    sys.stdout.write(" ".join(words) + "\n")
-    sys.stdout.flush()
