@@ -3,7 +3,10 @@
 Works on the bench's own ``bus.log`` and on a log that ``candump -L`` recorded: only frames
 matter, not who wrote the file.  Records are emitted in period order while the log streams
 (memory stays bounded): period k is complete once the state of period k+2 has been seen, or at
-the end of the log.
+the end of the log.  Within that window the frames of a period may come in any order: a
+command or an SBW report logged before its period's state frames still lands in its period
+(vcan on a multi-CPU kernel does not always deliver frames of different senders in one order
+to every reader, docs/bench.md).
 
 The decoder judges every frame as the nodes do (:class:`~hilbench.bus.convert.StreamGuards`):
 foreign frames (unknown IDs, wrong lengths), bad CRCs and implausible counters are counted and
@@ -69,7 +72,9 @@ class BusStats:
 
 @dataclass
 class _Period:
-    state: VehicleState
+    """What the log holds for one period, gathered in any arrival order (see ``records``)."""
+
+    state: VehicleState | None = None
     cmd: Command | None = None
     latches: list[LatchInfo] = field(default_factory=list)
 
@@ -121,6 +126,7 @@ class LogDecoder:
         self._seq_ref = 0
         self._t_ref = 0.0
         self._k_max = -1
+        self._k_done = -1  # the newest period emitted
         self._guards = StreamGuards()
 
     def _k_of(self, t: float) -> int:
@@ -136,7 +142,9 @@ class LogDecoder:
         st = self._states.add(msg)
         if st is not None:
             k = round(st.t / self.ts)
-            self._periods[k] = _Period(state=st)
+            p = self._period(k)
+            if p is not None:  # else a state of a period already emitted: too late
+                p.state = st
             self._k_max = max(self._k_max, k)
             self._t_ref = st.t
             return
@@ -173,7 +181,7 @@ class LogDecoder:
         self._sent[seq] = cmd
         while len(self._sent) > self._history:
             self._sent.pop(next(iter(self._sent)))
-        p = self._periods.get(self._k_of(cmd.sent_s))
+        p = self._period(self._k_of(cmd.sent_s))
         if p is not None and p.cmd is None:
             p.cmd = cmd
 
@@ -204,7 +212,7 @@ class LogDecoder:
             )
             cmd = self._sent.get(seq)
             value = None if cmd is None else cmd.value
-        p = self._periods.get(self._k_of(latched))
+        p = self._period(self._k_of(latched))
         if p is not None:
             p.latches.append(
                 LatchInfo(
@@ -212,9 +220,21 @@ class LogDecoder:
                 )
             )
 
+    def _period(self, k: int) -> _Period | None:
+        """Period k's record in the making; None once it was emitted (or is too old)."""
+        if k <= self._k_done:
+            return None
+        p = self._periods.get(k)
+        if p is None:
+            p = self._periods[k] = _Period()
+        return p
+
     def _emit_until(self, k_last: int) -> Iterator[StepRecord]:
         for k in sorted(k for k in self._periods if k <= k_last):
             p = self._periods.pop(k)
+            self._k_done = max(self._k_done, k)
+            if p.state is None:  # a command or report without its state (a partial log)
+                continue
             drawn = None if p.cmd is None else self._drawn.pop(p.cmd.seq, None)
             yield StepRecord(
                 k=k, state=p.state, cmd=p.cmd, drawn_delay=drawn, latches=tuple(p.latches)
