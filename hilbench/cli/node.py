@@ -63,9 +63,12 @@ def node(
             "socketcan / udp-netns for a node of its own"
         )
     out.mkdir(parents=True, exist_ok=True)
+    # the launcher protocol (READY, PROGRESS, GO) and the process set-up (lockstep CPU,
+    # realtime tuning) exactly as the launched node processes do them
+    from hilbench.nodes.process import _progress, _say, _wait_go, pin_lockstep, tune_realtime
+
+    cpu = pin_lockstep(role) if scn.clock.mode == "lockstep" else None
     bus = open_bus(iface, channel)
-    # the launcher protocol (READY, PROGRESS, GO) as the node processes speak it
-    from hilbench.nodes.process import _progress, _say, _wait_go
 
     go = threading.Event()
     extra: dict[str, Any] = {}
@@ -87,13 +90,17 @@ def node(
             threading.Thread(target=_wait_go, args=(go,), daemon=True).start()
         else:
             go.set()
+    rt = tune_realtime(n, role) if scn.clock.mode == "realtime" else None
     try:
         n.run()
     except HilbenchError as exc:
         err_console.print(f"[bold red]{role}:[/] {exc}", highlight=False)
         raise typer.Exit(1) from None
     finally:
-        (out / f"node-{role}.json").write_text(
-            json.dumps(node_stats(n), sort_keys=True), encoding="utf-8"
-        )
+        stats = node_stats(n)
+        if cpu is not None:
+            stats["lockstep_cpu"] = cpu
+        if rt is not None:
+            stats["realtime"] = rt
+        (out / f"node-{role}.json").write_text(json.dumps(stats, sort_keys=True), encoding="utf-8")
         n.close()

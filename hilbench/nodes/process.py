@@ -30,7 +30,16 @@ from hilbench.nodes.base import Node
 from hilbench.nodes.launcher import ROLES, make_node, node_stats
 from hilbench.scenario import load_scenario
 
-__all__ = ["PROFILE_ENV", "RT_ENV", "RT_PRIORITIES", "RT_SPIN_ENV", "main", "tune_realtime"]
+__all__ = [
+    "LOCKSTEP_CPU_ENV",
+    "PROFILE_ENV",
+    "RT_ENV",
+    "RT_PRIORITIES",
+    "RT_SPIN_ENV",
+    "main",
+    "pin_lockstep",
+    "tune_realtime",
+]
 
 RT_ENV = "HILBENCH_RT"
 """Environment variable: ``auto`` (default) tunes realtime node processes, ``off`` does not."""
@@ -40,8 +49,40 @@ RT_PRIORITIES = {"gateway": 80, "plant": 70, "vcu": 60}
 """SCHED_FIFO priority of each clocked node in a realtime run (the recorder: SCHED_OTHER)."""
 _PR_SET_TIMERSLACK = 29
 
+LOCKSTEP_CPU_ENV = "HILBENCH_LOCKSTEP_CPU"
+"""Environment variable: the CPU the clocked nodes of a lockstep run share (default: the lowest
+CPU this process may use), or ``off`` to leave them unpinned."""
+
 PROFILE_ENV = "HILBENCH_PROFILE"
 """Environment variable: a directory (relative: in the run directory) for per-node profiles."""
+
+
+def pin_lockstep(role: str) -> int | None:
+    """Pin a clocked node of a lockstep run (not the recorder) to one shared CPU; that CPU.
+
+    A kernel queues a looped-back frame (vcan, and UDP on ``lo``) on the sending CPU's backlog
+    and drains each CPU's backlog on its own.  When the draining is deferred (a loaded or
+    emulated machine), a node that moved to another CPU between two sends can see its second
+    frame delivered first, and two nodes on two CPUs can have their frames delivered in
+    different orders to different readers: seen in the vcan VM under a 1 kHz fuzzer, where a
+    VCU got the CLK_Tick before the last VEH_* frame it follows.  A lockstep period is one
+    node's turn at a time, so sharing one CPU costs no parallelism, and with every clocked
+    node on one CPU there is one backlog and one order of delivery for every reader, as on a
+    real CAN bus.  None when not pinned (``off``, the recorder, or no affinity support).
+    """
+    want = os.environ.get(LOCKSTEP_CPU_ENV, "auto").strip().lower()
+    if role == "recorder" or want == "off" or not hasattr(os, "sched_setaffinity"):
+        return None
+    try:
+        allowed = os.sched_getaffinity(0)
+        cpu = min(allowed) if want in ("", "auto") else int(want)
+        os.sched_setaffinity(0, {cpu})
+    except (OSError, ValueError) as exc:
+        raise ConfigError(
+            f"{LOCKSTEP_CPU_ENV}={want!r}: expected 'auto', 'off' or a CPU this process may "
+            f"use ({exc})"
+        ) from exc
+    return cpu
 
 
 def _say(*words: str) -> None:
@@ -142,8 +183,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--base-dir", type=Path, default=None)
     args = ap.parse_args(argv)
     role: str = args.role
+    cpu: int | None = None
     try:
         scn = load_scenario(args.scenario)
+        if scn.clock.mode == "lockstep":
+            cpu = pin_lockstep(role)
         bus = open_bus(args.interface, args.channel)
     except HilbenchError as exc:
         sys.stderr.write(f"{role}: {exc}\n")
@@ -176,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if node is not None:
             stats = node_stats(node)
+            if cpu is not None:
+                stats["lockstep_cpu"] = cpu
             if rt is not None:
                 stats["realtime"] = {
                     **rt,

@@ -43,6 +43,10 @@ def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, 
     te_b = bm["tracking_error_m"]["mean"]  # type: ignore[index]
     te_s = sm["tracking_error_m"]["mean"]  # type: ignore[index]
     assert abs(te_b - te_s) <= QUANT_BOUND_M
+    if interface != "virtual":  # node processes: the clocked ones share one CPU (bench.md)
+        cpus = {role: st.get("lockstep_cpu") for role, st in b.node_stats.items()}
+        assert cpus["recorder"] is None and isinstance(cpus["plant"], int)
+        assert cpus["plant"] == cpus["vcu"] == cpus["gateway"]
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -156,3 +156,22 @@ def test_missed_counts_every_miss_and_keeps_the_first(
         node.missed(0.02 * k, 0.003)
     assert node.stats.deadline_misses == MISS_LOG + 5
     assert len(node.misses) == MISS_LOG and node.misses[1] == (0.02, 3.0)
+
+
+def test_pin_lockstep_shares_one_cpu_and_leaves_the_recorder(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    pinned: list[set[int]] = []
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3, 1, 2})
+    monkeypatch.setattr(os, "sched_setaffinity", lambda pid, cpus: pinned.append(set(cpus)))
+    monkeypatch.delenv(process.LOCKSTEP_CPU_ENV, raising=False)
+    assert [process.pin_lockstep(r) for r in ("plant", "vcu", "gateway")] == [1, 1, 1]
+    assert pinned == [{1}, {1}, {1}]
+    assert process.pin_lockstep("recorder") is None and len(pinned) == 3
+    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "2")
+    assert process.pin_lockstep("vcu") == 2 and pinned[-1] == {2}
+    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "off")
+    assert process.pin_lockstep("vcu") is None and len(pinned) == 4
+    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "fast")
+    with pytest.raises(ConfigError, match="HILBENCH_LOCKSTEP_CPU='fast'"):
+        process.pin_lockstep("vcu")
