@@ -88,7 +88,8 @@ def _readable_log(out: Path) -> int:
     """Every line of bus.log parses (the log is complete up to the fault)."""
     lines = (out / "bus.log").read_text().splitlines()
     frames = list(can.CanutilsLogReader(str(out / "bus.log")))
-    assert len(frames) == len(lines) > TRIGGER_LINES
+    # the kill comes once the log holds TRIGGER_LINES lines: a killed recorder may stop there
+    assert len(frames) == len(lines) >= TRIGGER_LINES
     return len(frames)
 
 
@@ -172,7 +173,8 @@ def test_sigkill_of_a_node(tmp_path: Path, role: str, fault_table: FaultTable) -
             interface="udp-netns",
             sidecar=lambda ctx: _signal_later(ctx, role, signal.SIGKILL),
         )
-    assert _check_after_kill(out, role) > TRIGGER_LINES
+    # a killed recorder writes nothing more; the others are logged past the kill
+    assert _check_after_kill(out, role) >= TRIGGER_LINES + (role != "recorder")
     fault_table.record(
         f"SIGKILL {role}",
         "udp-netns, mid-run",

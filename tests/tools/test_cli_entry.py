@@ -32,7 +32,7 @@ def test_completion_is_enabled() -> None:
     help_text = runner.invoke(app, ["--help"]).output
     assert "--install-completion" in help_text and "--show-completion" in help_text
     script = runner.invoke(app, ["--show-completion", "bash"], prog_name="hilbench")
-    assert script.exit_code == 0
+    assert script.exit_code == 0, (script.output, script.exception)
     assert "_HILBENCH_COMPLETE=complete_bash" in script.output
     env = {"_HILBENCH_COMPLETE": "complete_bash", "COMP_WORDS": "hilbench ex", "COMP_CWORD": "1"}
     assert runner.invoke(app, [], prog_name="hilbench", env=env).output.split() == ["export"]
