@@ -1,10 +1,11 @@
 """Controller step-time benchmark: MPC and UM-AMPC on recorded closed-loop inputs.
 
 What is timed is exactly ``PredictiveController.step`` (delay estimate, horizon, model update,
-prediction, constraint rows, OSQP update and solve).  Method (docs/benchmarks.md):
+prediction, constraint rows, QP update and solve; DAQP by default, ``--solver osqp`` for
+OSQP).  Method (docs/benchmarks.md):
 
 1. For each (scenario, controller, Np) one closed-loop run records the sequence of
-   (state, feedback) the controller is fed, with the OSQP iteration count of every solve.
+   (state, feedback) the controller is fed, with the QP iteration count of every solve.
 2. The recorded sequence is replayed ``--reps`` times through a fresh controller built from
    the same scenario; every replay reproduces the recorded commands (checked), so the timed
    work is the closed loop's own.  Percentiles are per replay; the table shows their medians.
@@ -132,19 +133,24 @@ class Recording:
 
 @contextmanager
 def count_iterations(sink: list[int]) -> Iterator[None]:
-    """Collect ``QpResult.iterations`` of every ``DenseQp.solve`` inside the block."""
-    original = DenseQp.solve
+    """Collect ``QpResult.iterations`` of every QP solve (either backend) inside the block."""
+    originals = {cls: cls.solve for cls in (qp_module.DenseQp, qp_module.DaqpQp)}
 
-    def solve(self: DenseQp, *args: Any, **kwargs: Any) -> QpResult:
-        res = original(self, *args, **kwargs)
-        sink.append(res.iterations)
-        return res
+    def counting(original: Callable[..., QpResult]) -> Callable[..., QpResult]:
+        def solve(self: Any, *args: Any, **kwargs: Any) -> QpResult:
+            res = original(self, *args, **kwargs)
+            sink.append(res.iterations)
+            return res
 
-    qp_module.DenseQp.solve = solve  # type: ignore[method-assign]
+        return solve
+
+    for cls, original in originals.items():
+        cls.solve = counting(original)  # type: ignore[method-assign]
     try:
         yield
     finally:
-        qp_module.DenseQp.solve = original  # type: ignore[method-assign]
+        for cls, original in originals.items():
+            cls.solve = original  # type: ignore[method-assign]
 
 
 def record(scn: Scenario) -> Recording:
@@ -254,18 +260,12 @@ def summarise(times: list[npt.NDArray[np.int64]]) -> dict[str, Any]:
 SOLVERS = ("osqp", "daqp")
 
 
-@contextmanager
-def qp_backend(solver: str) -> Iterator[None]:
-    """Controllers built inside the block solve with ``solver`` (hilbench's own backends,
-    ``hilbench.control.qp``), whatever their scenario says; the recorded states stay OSQP's."""
+def with_solver(scn: Scenario, solver: str) -> Scenario:
+    """``scn`` with ``controller.solver`` set to ``solver`` (hilbench's own backends)."""
     if solver not in SOLVERS:
         raise ValueError(f"solver: expected one of {SOLVERS}, got {solver!r}")
-    original = predictive_module._SOLVERS["osqp"]
-    predictive_module._SOLVERS["osqp"] = predictive_module._SOLVERS[solver]
-    try:
-        yield
-    finally:
-        predictive_module._SOLVERS["osqp"] = original
+    ctl = scn.controller.model_copy(update={"solver": solver})
+    return scn.model_copy(update={"controller": ctl})
 
 
 # ------------------------------------------------------------------------------- one row
@@ -282,7 +282,7 @@ class BenchConfig:
     delay_peak_ts: float | None = 3.0
     steps: int | None = None
     profile: bool = False
-    solver: str = "osqp"
+    solver: str = "daqp"
 
 
 def _pct(values: npt.ArrayLike, q: float) -> float:
@@ -301,10 +301,10 @@ def run_config(cfg: BenchConfig) -> dict[str, Any]:
     rss0 = peak_rss_mb()
     ov = overrides_for(cfg.controller, cfg.np, delay_peak_ts=cfg.delay_peak_ts)
     scn = load_config(SCENARIOS.get(cfg.scenario, Path(cfg.scenario)), ov, steps=cfg.steps)
+    scn = with_solver(scn, cfg.solver)  # the loop is recorded and replayed with this solver
     load0 = os.getloadavg()[0]
-    rec = record(scn)  # always OSQP: the replayed states are the shipped controller's loop
-    with qp_backend(cfg.solver):
-        tm = replay(scn, rec, cfg.reps)
+    rec = record(scn)
+    tm = replay(scn, rec, cfg.reps)
     wall, cpu = summarise(tm.wall), summarise(tm.cpu)
     target = TARGETS_MS.get((cfg.controller, cfg.np))
 
@@ -339,8 +339,7 @@ def run_config(cfg: BenchConfig) -> dict[str, Any]:
         "verdict_cpu": verdict(cpu["p99_ms"]),
     }
     if cfg.profile:
-        with qp_backend(cfg.solver):
-            row["profile"] = profile_breakdown(scn, rec)
+        row["profile"] = profile_breakdown(scn, rec)
     return row
 
 
@@ -496,7 +495,7 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     )
     lines = [
         "ms per PredictiveController.step (medians over replays); D: max delay bound, "
-        "periods; it: OSQP iterations",
+        "periods; it: QP iterations (DAQP: active-set, OSQP: ADMM)",
         head,
         "-" * len(head),
     ]
@@ -594,9 +593,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--solver",
         choices=SOLVERS,
-        default="osqp",
-        help="QP solver of the replays (daqp: experiment, pip install daqp; states recorded "
-        "with OSQP, replay_max_diff_rad is then the difference to OSQP's commands)",
+        default="daqp",
+        help="QP solver of the recorded loop and its replays (controller.solver; default "
+        "daqp, the bench's default)",
     )
     p.add_argument("--profile", action="store_true", help="add the time breakdown per row")
     p.add_argument("--cprofile", action="store_true", help="with --profile: print cProfile too")
@@ -639,7 +638,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = run_all(configs, isolate=not args.no_isolate)
     print(format_table(rows))
     for r in rows:
-        if r["solver"] == "osqp" and r["replay_max_diff_rad"] > REPLAY_TOL_RAD:
+        if r["replay_max_diff_rad"] > REPLAY_TOL_RAD:
             print(
                 f"WARNING: replay differs from the recording by {r['replay_max_diff_rad']:.3g} rad"
             )

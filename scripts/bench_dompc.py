@@ -18,6 +18,13 @@ matrices as parameters (``set_p_fun``), the references and a move mask m_j (1 fo
 after: u(j) = u(j-1) + m_j du_j) as time-varying parameters.  Moves after Nc cost r_du du^2 but
 act on nothing, so they are 0 at the optimum.
 
+Timing: both sides are timed for the same work, from the measured state to the command:
+hilbench's ``PredictiveController.step`` (delay estimate, linearisation and ZOH, references,
+QP build and solve) against do-mpc's whole step (the same linearisation and ZOH, the model
+matrices and references written into do-mpc's parameter structures, ``make_step``).
+``make_step`` alone is also reported (``mk`` columns), so the ratio without do-mpc's share of
+the model update is there to read too.
+
 Usage::
 
     .venv/bin/python scripts/bench_dompc.py --json dompc.json
@@ -67,6 +74,7 @@ DEFAULT_BLOCK = 25
 DEFAULT_TOL_RAD = 1e-4
 #: OSQP settings of the verification solve (untimed)
 TIGHT_OSQP: dict[str, object] = {
+    "controller.solver": "osqp",
     "controller.osqp.eps_abs": 1e-8,
     "controller.osqp.eps_rel": 1e-8,
     "controller.osqp.max_iter": 200000,
@@ -170,8 +178,10 @@ class DoMpcReference:
 
         mpc.solve = timed_solve  # make_step calls self.solve()
 
-    def solve(self, state: VehicleState, last: float) -> tuple[float, int, int, float, int]:
-        """One step: u(k) rad, make_step wall and thread-CPU ns, nlpsol wall s, IPOPT iters."""
+    def solve(self, state: VehicleState, last: float) -> DoMpcStep:
+        """One step from the measured state to u(k), timed as a whole and in make_step."""
+        fw0 = time.perf_counter_ns()
+        fc0 = time.thread_time_ns()
         x = state_vector(state)
         a, b, c = continuous_jacobian(self.ctrl.params, x, last)
         model = discretise(a, b, c, self.ctrl.ts)
@@ -193,12 +203,36 @@ class DoMpcReference:
         c0 = time.thread_time_ns()
         du0 = self.mpc.make_step(x0)
         c1 = time.thread_time_ns()
-        wall = time.perf_counter_ns() - w0
+        w1 = time.perf_counter_ns()
+        u = last + float(np.ravel(du0)[0])
+        fc1 = time.thread_time_ns()
+        fw1 = time.perf_counter_ns()
         stats = self.mpc.solver_stats
         if not stats.get("success", False):
             raise RuntimeError(f"IPOPT: {stats.get('return_status')}")
-        u = last + float(np.ravel(du0)[0])
-        return u, wall, c1 - c0, self.solver_s, int(stats.get("iter_count", -1))
+        return DoMpcStep(
+            u=u,
+            wall_ns=fw1 - fw0,
+            cpu_ns=fc1 - fc0,
+            make_step_wall_ns=w1 - w0,
+            make_step_cpu_ns=c1 - c0,
+            nlpsol_s=self.solver_s,
+            iters=int(stats.get("iter_count", -1)),
+        )
+
+
+@dataclass(frozen=True)
+class DoMpcStep:
+    """One do-mpc step: u(k) rad; the whole step (model update, references, make_step) and
+    make_step alone, wall and thread-CPU ns; nlpsol's wall time, s; IPOPT iterations."""
+
+    u: float
+    wall_ns: int
+    cpu_ns: int
+    make_step_wall_ns: int
+    make_step_cpu_ns: int
+    nlpsol_s: float
+    iters: int
 
 
 @dataclass(frozen=True)
@@ -208,7 +242,7 @@ class CompareConfig:
     reps: int = 1
     steps: int | None = None
     tol_rad: float = DEFAULT_TOL_RAD
-    solver: str = "osqp"  # hilbench's QP backend in the timed passes
+    solver: str = "daqp"  # hilbench's QP backend (controller.solver) in the timed passes
     methods: tuple[str, ...] = METHODS  # the first one is the headline
     block: int = DEFAULT_BLOCK
 
@@ -231,6 +265,8 @@ class Pass:
     hil_failures: int
     dm_wall: npt.NDArray[np.int64]
     dm_cpu: npt.NDArray[np.int64]
+    dm_mk_wall: npt.NDArray[np.int64]
+    dm_mk_cpu: npt.NDArray[np.int64]
     dm_u: npt.NDArray[np.float64]
     nlpsol_ms: npt.NDArray[np.float64]
     ipopt_iters: npt.NDArray[np.int64]
@@ -243,8 +279,7 @@ class _HilSide:
     """hilbench's controller over a slice of the recording (one side of a pass)."""
 
     def __init__(self, scn: Scenario, solver: str, rec: RecordedInputs) -> None:
-        with bc.qp_backend(solver):
-            self.ctrl = bc.fresh_controller(scn)
+        self.ctrl = bc.fresh_controller(bc.with_solver(scn, solver))
         n = len(rec.inputs)
         self.rec = rec
         self.wall, self.cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
@@ -283,20 +318,24 @@ class _DoMpcSide:
         n = len(rec.inputs)
         self.rec = rec
         self.wall, self.cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.mk_wall, self.mk_cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
         self.u, self.nlpsol_ms = np.zeros(n), np.zeros(n)
         self.iters = np.zeros(n, dtype=np.int64)
 
     def run(self, a: int, b: int) -> None:
         """Steps a..b-1 on the recorded state and u(k-1)."""
         for i in range(a, b):
-            u, w, c, nlp_s, it = self.ref.solve(self.rec.inputs[i][0], self.rec.last[i])
-            self.u[i], self.wall[i], self.cpu[i] = u, w, c
-            self.nlpsol_ms[i], self.iters[i] = nlp_s * 1e3, it
+            st = self.ref.solve(self.rec.inputs[i][0], self.rec.last[i])
+            self.u[i], self.wall[i], self.cpu[i] = st.u, st.wall_ns, st.cpu_ns
+            self.mk_wall[i], self.mk_cpu[i] = st.make_step_wall_ns, st.make_step_cpu_ns
+            self.nlpsol_ms[i], self.iters[i] = st.nlpsol_s * 1e3, st.iters
 
     def result(self) -> dict[str, Any]:
         return {
             "wall": self.wall,
             "cpu": self.cpu,
+            "mk_wall": self.mk_wall,
+            "mk_cpu": self.mk_cpu,
             "u": self.u,
             "nlpsol_ms": self.nlpsol_ms,
             "iters": self.iters,
@@ -311,6 +350,8 @@ def _make_pass(hil: dict[str, Any], dm: dict[str, Any]) -> Pass:
         hil_failures=int(hil["failures"]),
         dm_wall=dm["wall"],
         dm_cpu=dm["cpu"],
+        dm_mk_wall=dm["mk_wall"],
+        dm_mk_cpu=dm["mk_cpu"],
         dm_u=dm["u"],
         nlpsol_ms=dm["nlpsol_ms"],
         ipopt_iters=dm["iters"],
@@ -327,7 +368,7 @@ def _worker(conn: Connection, side: str) -> None:
     Errors are sent back as ``("error", traceback)``.
     """
     scn: Scenario | None = None
-    solver = "osqp"
+    solver = "daqp"
     rec: RecordedInputs | None = None
     runner: _HilSide | _DoMpcSide | None = None
     while True:
@@ -445,21 +486,26 @@ def summarise_passes(passes: list[Pass]) -> dict[str, Any]:
     """Percentiles of one method (medians over its passes) and the do-mpc / hilbench ratios."""
     hw, hc = bc.summarise([p.hil_wall for p in passes]), bc.summarise([p.hil_cpu for p in passes])
     dw, dc = bc.summarise([p.dm_wall for p in passes]), bc.summarise([p.dm_cpu for p in passes])
+    mw = bc.summarise([p.dm_mk_wall for p in passes])
+    mc = bc.summarise([p.dm_mk_cpu for p in passes])
     return {
         "passes": len(passes),
         "hilbench": {"wall": hw, "cpu": hc},
         "dompc": {"wall": dw, "cpu": dc},
+        "dompc_make_step": {"wall": mw, "cpu": mc},
         "hilbench_p50_ms": hw["p50_ms"],
         "hilbench_cpu_p50_ms": hc["p50_ms"],
         "hilbench_p99_ms": hw["p99_ms"],
         "dompc_p50_ms": dw["p50_ms"],
         "dompc_cpu_p50_ms": dc["p50_ms"],
         "dompc_p99_ms": dw["p99_ms"],
+        "dompc_make_step_cpu_p50_ms": mc["p50_ms"],
         "nlpsol_p50_ms": bc._pct(np.concatenate([p.nlpsol_ms for p in passes]), 50),
         "ipopt_iter_p50": bc._pct(np.concatenate([p.ipopt_iters for p in passes]), 50),
         "ratio_p50": dw["p50_ms"] / hw["p50_ms"],
         "ratio_p99": dw["p99_ms"] / hw["p99_ms"],
         "ratio_cpu_p50": dc["p50_ms"] / hc["p50_ms"],
+        "ratio_make_step_cpu_p50": mc["p50_ms"] / hc["p50_ms"],
     }
 
 
@@ -480,6 +526,7 @@ def compare(cfg: CompareConfig, pair: WorkerPair | None = None) -> dict[str, Any
             raise ValueError(f"methods: expected some of {METHODS}, got {m!r}")
     path = bc.SCENARIOS.get(cfg.scenario, Path(cfg.scenario))
     scn: Scenario = bc.load_config(path, matched_overrides(cfg.np), steps=cfg.steps)
+    scn = bc.with_solver(scn, cfg.solver)
     full = bc.record(scn)
     rec = RecordedInputs(inputs=full.inputs, last=full.last)
     n = len(rec.inputs)
@@ -555,17 +602,20 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     head = (
         f"{'scenario':<17} {'Np':>2} {'Nc':>2} {'steps':>5} {'method':<6} {'hil p50':>7} "
         f"{'hil cpu':>7} {'hil p99':>7} {'dm p50':>7} {'dm cpu':>7} {'dm p99':>7} "
-        f"{'nlpsol':>7} {'it':>2} {'ratio':>5} {'cpu ratio':>9} {'|du0| shipped':>13} "
+        f"{'mk cpu':>7} {'nlpsol':>7} {'it':>2} {'ratio':>5} {'cpu ratio':>9} {'mk ratio':>8} "
+        f"{'|du0| shipped':>13} "
         f"{'|du0| tight':>11}  same / >=20x wall/cpu"
     )
     lines = [
         "ms per step (medians over passes); method: block = two worker processes, blocks "
         "alternating; step = one process, every step hilbench then do-mpc; hil/dm p50, p99: "
-        "wall clock, cpu: thread CPU p50; dm: do-mpc make_step; nlpsol: its CasADi/IPOPT "
-        "call (wall); it: IPOPT iterations p50; ratio: dm p50 / hil p50 (wall, then CPU); "
-        "|du0|: max first-input difference to do-mpc, rad, with hilbench's shipped OSQP "
-        f"tolerance and with eps 1e-8 (same: tight < {DEFAULT_TOL_RAD:g}); verdicts on the "
-        "first method's wall and CPU ratios",
+        "wall clock, cpu: thread CPU p50; hil: PredictiveController.step, dm: do-mpc's "
+        "whole step (the same work: linearise + ZOH at the measured state, references, "
+        "solve), mk: its make_step alone (CPU p50); nlpsol: the CasADi/IPOPT call (wall); "
+        "it: IPOPT iterations p50; ratio: dm p50 / hil p50 (wall, then CPU), mk ratio: mk "
+        "cpu / hil cpu; |du0|: max first-input difference to do-mpc, rad, with hilbench's "
+        f"shipped solver and with OSQP at eps 1e-8 (same: tight < {DEFAULT_TOL_RAD:g}); "
+        "verdicts on the first method's wall and CPU ratios",
         head,
         "-" * len(head),
     ]
@@ -582,8 +632,10 @@ def format_table(rows: list[dict[str, Any]]) -> str:
                 f"{lead} {name:<6} {m['hilbench_p50_ms']:>7.3f} {m['hilbench_cpu_p50_ms']:>7.3f} "
                 f"{m['hilbench_p99_ms']:>7.3f} {m['dompc_p50_ms']:>7.2f} "
                 f"{m['dompc_cpu_p50_ms']:>7.2f} {m['dompc_p99_ms']:>7.2f} "
+                f"{m['dompc_make_step_cpu_p50_ms']:>7.2f} "
                 f"{m['nlpsol_p50_ms']:>7.2f} {m['ipopt_iter_p50']:>2.0f} {m['ratio_p50']:>5.1f} "
-                f"{m['ratio_cpu_p50']:>9.1f} {tail}".rstrip()
+                f"{m['ratio_cpu_p50']:>9.1f} {m['ratio_make_step_cpu_p50']:>8.1f} "
+                f"{tail}".rstrip()
             )
     return "\n".join(lines)
 
@@ -608,8 +660,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--solver",
         choices=bc.SOLVERS,
-        default="osqp",
-        help="hilbench's QP backend in the timed passes (the tight check stays OSQP)",
+        default="daqp",
+        help="hilbench's QP backend in the recorded loop and the timed passes (the tight "
+        "check is OSQP at eps 1e-8)",
     )
     p.add_argument(
         "--methods",

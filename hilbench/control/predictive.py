@@ -272,7 +272,12 @@ class PredictiveController:
             a_mask[base:, :nc] = True
             a_mask[base : base + n_soft, nc : nc + 2] = True
             a_mask[base + n_soft :, nc + 1] = True
-            qp = _SOLVERS[self.cfg.solver](p_mask, a_mask, self.cfg.osqp)
+            cfg = self.cfg
+            qp = (
+                DaqpQp(p_mask, a_mask, cfg.daqp)
+                if cfg.solver == "daqp"
+                else DenseQp(p_mask, a_mask, cfg.osqp)
+            )
             self._qps[key] = qp
         return qp
 

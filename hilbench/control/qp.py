@@ -17,7 +17,7 @@ import osqp
 import scipy.sparse as sp
 
 from hilbench.errors import SolverError
-from hilbench.scenario.model import OsqpConfig
+from hilbench.scenario.model import DaqpConfig, OsqpConfig
 
 __all__ = ["DaqpQp", "DenseQp", "QpResult", "QpSolver"]
 
@@ -59,7 +59,10 @@ def _pattern(mask: BoolArray) -> tuple[sp.csc_matrix, npt.NDArray[np.intp], npt.
 class DenseQp:
     """min 1/2 z'Pz + q'z  s.t.  l <= A z <= u, with fixed patterns ``p_mask`` and ``a_mask``."""
 
-    def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
+    def __init__(
+        self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig | None = None
+    ) -> None:
+        settings = OsqpConfig() if settings is None else settings
         n = p_mask.shape[0]
         if p_mask.shape != (n, n) or a_mask.shape[1] != n:
             raise SolverError(f"QP shape mismatch: P {p_mask.shape}, A {a_mask.shape}")
@@ -111,26 +114,33 @@ class DenseQp:
 
 
 _DAQP_INF = 1e30  # DAQP's infinity
+_DAQP_ITER_LIMIT = -4  # DAQP's exit flag when the iteration limit ends the solve
 
 
 class DaqpQp:
     """The same dense QP solved by DAQP (a dual active-set solver for small dense QPs).
 
-    Optional (``pip install hilbench[daqp]``): exact active-set solutions, so no iteration
-    limit to fall back from.  One ``daqp.Model`` workspace per problem shape, set up on the
-    first solve; later solves update its data and start from the previous step's active set
-    (DAQP's warm start: the same solution to rounding; on the benchmark recordings a step then
-    needs 1 active-set iteration at the median and 3-11 at p99, against 1-27 and 7-48 cold).
+    The default backend (``controller.solver: daqp``): exact active-set solutions, bounded by
+    ``controller.daqp.iter_limit`` active-set iterations.  One ``daqp.Model`` workspace per
+    problem shape, set up on the first solve; later solves update its data and start from the
+    previous step's active set (DAQP's warm start: the same solution to rounding; on the
+    benchmark recordings a step then needs 1 active-set iteration at the median and 3-11 at
+    p99, against 1-27 and 7-48 cold).
     After a failed solve the next one starts cold.
     """
 
-    def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
+    def __init__(
+        self, p_mask: BoolArray, a_mask: BoolArray, settings: DaqpConfig | None = None
+    ) -> None:
+        settings = DaqpConfig() if settings is None else settings
         try:
             import daqp
         except ImportError as exc:
             raise SolverError(
-                "controller.solver: daqp is not installed (pip install 'hilbench[daqp]')"
+                "controller.solver: daqp is not installed (bash scripts/setup.sh, or "
+                "pip install daqp); controller.solver: osqp needs no extra package"
             ) from exc
+        self._iter_limit = settings.iter_limit
         self._daqp = daqp
         self.n, self.m = p_mask.shape[0], a_mask.shape[0]
         self._model: Any = None
@@ -157,6 +167,7 @@ class DaqpQp:
         model = self._model
         if model is None:
             model = self._model = self._daqp.Model()
+            model.settings = {"iter_limit": self._iter_limit}  # a setter: the getter copies
             model.setup(p, q, a, bu, bl, self._cold)
         elif self._warm:
             model.update(H=p, f=q, A=a, bupper=bu, blower=bl)
@@ -166,7 +177,14 @@ class DaqpQp:
         ok = flag > 0 and bool(np.isfinite(x).all())
         self._warm = ok
         iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
-        status = "solved" if ok else ("primal infeasible" if flag == -1 else f"daqp exit {flag}")
+        if ok:
+            status = "solved"
+        elif flag == -1:
+            status = "primal infeasible"
+        elif flag == _DAQP_ITER_LIMIT:
+            status = "maximum iterations reached"
+        else:
+            status = f"daqp exit {flag}"
         return QpResult(
             x=np.asarray(x, dtype=np.float64) if ok else None,
             status=status,

@@ -16,6 +16,7 @@ __all__ = [
     "ConstraintConfig",
     "ControllerConfig",
     "CorruptConfig",
+    "DaqpConfig",
     "DelayConfig",
     "DelayEstimatorConfig",
     "DuplicateConfig",
@@ -132,11 +133,17 @@ class OsqpConfig(_Frozen):
     polish: bool = False
 
 
+class DaqpConfig(_Frozen):
+    """DAQP settings (the default QP solver)."""
+
+    iter_limit: Annotated[int, Field(ge=1, le=1000000)] = 1000  # active-set iterations
+
+
 class ControllerConfig(_Frozen):
     """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
 
     kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
-    solver: Literal["osqp", "daqp"] = "osqp"  # daqp: optional dense active-set solver
+    solver: Literal["daqp", "osqp"] = "daqp"  # daqp: dense active set (exact); osqp: ADMM
     np: Annotated[int, Field(ge=1, le=200)] = 20
     nc: Annotated[int, Field(ge=1, le=200)] = 5
     q_yaw: NonNeg = 2000.0
@@ -153,6 +160,7 @@ class ControllerConfig(_Frozen):
     delay_estimator: DelayEstimatorConfig = DelayEstimatorConfig()
     constraints: ConstraintConfig = ConstraintConfig()
     osqp: OsqpConfig = OsqpConfig()
+    daqp: DaqpConfig = DaqpConfig()
 
     @model_validator(mode="after")
     def _nc(self) -> ControllerConfig:

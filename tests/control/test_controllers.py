@@ -10,7 +10,7 @@ import pytest
 from hilbench.control.model import ModelParams, continuous_jacobian
 from hilbench.control.registry import make_controller
 from hilbench.delay.types import ArrivalReport, DelayFeedback, LatchReport
-from hilbench.scenario.model import ControllerConfig, OsqpConfig
+from hilbench.scenario.model import ControllerConfig, DaqpConfig, OsqpConfig
 from hilbench.vehicle.state import VehicleState
 
 from .conftest import SinePath
@@ -88,18 +88,23 @@ def test_delay_aware_controllers_beat_mpc_under_constant_delay(
     assert um < mpc
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
 def test_iteration_limit_falls_back_to_the_shifted_plan(
-    path: SinePath, params: ModelParams
+    solver: str, path: SinePath, params: ModelParams
 ) -> None:
-    good = ControllerConfig(kind="mpc")
+    good = ControllerConfig.model_validate({"kind": "mpc", "solver": solver})
     ctl = make_controller(good, track=path, params=params, ts=TS, mu=0.85)
     st = VehicleState(t=0.0, x=10.0, y=0.5, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0)
     first = ctl.step(st, DelayFeedback())
     assert not first.failed
     plan = ctl._plan  # white-box check of the fallback source
     assert plan is not None
-    # now starve the solver: one ADMM iteration can never meet the tolerances
-    ctl.cfg = good.model_copy(update={"osqp": OsqpConfig(max_iter=1)})
+    # now starve the solver: one ADMM iteration never meets OSQP's tolerances, and one
+    # active-set iteration cannot find this step's active set (the rate limits bind)
+    starved: dict[str, object] = (
+        {"osqp": OsqpConfig(max_iter=1)} if solver == "osqp" else {"daqp": DaqpConfig(iter_limit=1)}
+    )
+    ctl.cfg = good.model_copy(update=starved)
     ctl._qps.clear()
     out = ctl.step(st, DelayFeedback())
     assert out.failed
@@ -116,11 +121,15 @@ def test_iteration_limit_falls_back_to_the_shifted_plan(
     assert failed >= 5
 
 
-def test_infeasible_constraints_fall_back_and_count(path: SinePath, params: ModelParams) -> None:
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_infeasible_constraints_fall_back_and_count(
+    solver: str, path: SinePath, params: ModelParams
+) -> None:
     # the last command sent lies far outside the angle limit and the increments are bounded:
     # no increment sequence can bring it back inside within Nc steps, so the QP is primal
     # infeasible (the state limits and a_y are soft and cannot cause this)
-    ctl = make_controller(ControllerConfig(kind="mpc"), track=path, params=params, ts=TS, mu=0.85)
+    cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": solver})
+    ctl = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
     ctl._past[0] = 0.5  # white-box: 0.5 rad sent before, limit 0.1745 rad
     st = VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0)
     out = ctl.step(st, DelayFeedback())
@@ -130,20 +139,12 @@ def test_infeasible_constraints_fall_back_and_count(path: SinePath, params: Mode
     assert ctl.failures == 1
 
 
-def test_daqp_backend_solves_the_same_problem(path: SinePath, params: ModelParams) -> None:
-    """The optional dense active-set backend gives the same closed loop as OSQP (to the
-    accuracy OSQP's tolerances allow) and falls back the same way when infeasible."""
-    pytest.importorskip("daqp", reason="daqp is in the dev extra; pip install 'hilbench[daqp]'")
-    w_osqp, _ = _closed_loop("mpc", path, params)
-    cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": "daqp"})
-    w_daqp, ctl = _closed_loop("mpc", path, params, cfg=cfg)
-    assert ctl.failures == 0  # type: ignore[attr-defined]
+def test_both_backends_solve_the_same_problem(path: SinePath, params: ModelParams) -> None:
+    """DAQP (the default, exact) and OSQP (ADMM, eps 1e-4) give the same closed loop to the
+    accuracy OSQP's tolerances allow."""
+    osqp_cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": "osqp"})
+    w_osqp, c_osqp = _closed_loop("mpc", path, params, cfg=osqp_cfg)
+    w_daqp, c_daqp = _closed_loop("mpc", path, params)
+    assert ControllerConfig().solver == "daqp"
+    assert c_daqp.failures == 0 and c_osqp.failures == 0  # type: ignore[attr-defined]
     assert abs(w_daqp - w_osqp) < 0.01
-    bad = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
-    bad._past[0] = 0.5
-    out = bad.step(
-        VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0),
-        DelayFeedback(),
-    )
-    assert out.failed
-    assert "infeasible" in out.status

@@ -40,9 +40,19 @@ def _check_row(row: dict[str, object], steps: int) -> None:
     assert 10.0 < rss0 <= rss < 4096.0
 
 
-def test_um_ampc_row_and_profile(bc: ModuleType) -> None:
+@pytest.mark.parametrize(
+    ("solver", "bucket"),
+    [("daqp", "DAQP (bounds, data update, solve)"), ("osqp", "OSQP solve (ADMM iterations)")],
+)
+def test_um_ampc_row_and_profile(bc: ModuleType, solver: str, bucket: str) -> None:
     cfg = bc.BenchConfig(
-        scenario="paper-dlc-120", controller="um-ampc", np=10, reps=2, steps=40, profile=True
+        scenario="paper-dlc-120",
+        controller="um-ampc",
+        np=10,
+        reps=2,
+        steps=40,
+        profile=True,
+        solver=solver,
     )
     row = bc.run_config(cfg)
     _check_row(row, 40)
@@ -52,7 +62,7 @@ def test_um_ampc_row_and_profile(bc: ModuleType) -> None:
     prof = row["profile"]
     buckets = prof["buckets_ms_per_step"]
     assert set(buckets) == set(bc.BUCKETS)
-    assert buckets["OSQP solve (ADMM iterations)"] > 0.0
+    assert buckets[bucket] > 0.0
     assert buckets["prediction (Eq. 10-12)"] > 0.0
     assert abs(sum(prof["share"].values()) - 1.0) < 1e-9
     assert "tottime" in prof["cprofile_top"]
@@ -133,16 +143,18 @@ def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
 
 
 def test_unknown_qp_backend_is_refused(bc: ModuleType) -> None:
-    with pytest.raises(ValueError, match="solver"), bc.qp_backend("gurobi"):
-        pass
+    scn = bc.load_config(bc.SCENARIOS["paper-dlc-120"], {}, steps=5)
+    with pytest.raises(ValueError, match="solver"):
+        bc.with_solver(scn, "gurobi")
 
 
-def test_daqp_backend_tracks_osqp() -> None:
-    pytest.importorskip("daqp")
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_each_backend_replays_its_own_loop(solver: str) -> None:
     bc = _load("bench_controllers")
     cfg = bc.BenchConfig(
-        scenario="paper-dlc-120", controller="mpc", np=10, reps=1, steps=40, solver="daqp"
+        scenario="paper-dlc-120", controller="mpc", np=10, reps=1, steps=40, solver=solver
     )
     row = bc.run_config(cfg)
-    assert row["solver"] == "daqp" and row["failures"] == 0
-    assert row["replay_max_diff_rad"] < 1e-3  # same QP, another solver (OSQP eps 1e-4)
+    assert row["solver"] == solver and row["failures"] == 0
+    assert row["replay_max_diff_rad"] <= bc.REPLAY_TOL_RAD  # the loop recorded with it
+    assert row["qp_solves"] == row["steps"] and row["iter_max"] >= 1
