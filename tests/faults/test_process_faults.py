@@ -54,9 +54,15 @@ def _launch(tmp: Path, interface: str) -> tuple[subprocess.Popen[str], Path]:
     cmd = [sys.executable, "-m", "hilbench", "run", str(path), "-i", interface]
     cmd += ["-o", str(out), "-q"]
     env = dict(os.environ, COLUMNS="200")
-    proc = subprocess.Popen(
-        cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
-    )
+    # a shell starts background jobs with SIGINT ignored and children inherit that; the
+    # launched run gets Python's own handler, as from an interactive terminal
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+        )
+    finally:
+        signal.signal(signal.SIGINT, before)
     return proc, out
 
 
