@@ -11,6 +11,7 @@ Two quantities come from the SBW status frames (``hilbench.delay.types``):
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from collections.abc import Iterable
@@ -33,6 +34,10 @@ class DelayEstimator:
         self._ages: deque[int] = deque(maxlen=cfg.window)
         self._counts = np.zeros(cfg.ceiling_steps + 1, dtype=np.int64)
         self._net: deque[float] = deque(maxlen=cfg.window)
+        # the window's delays kept sorted as they come and go (the quantile of every step
+        # without a sort); NaNs are counted instead, as they do not sort
+        self._net_sorted: list[float] = []
+        self._net_nans = 0
         self.last_network_delay_s: float | None = None
         self.recovered: dict[int, float] = {}
         """Network delay recovered per command seq (arrival - send), s; bounded to the window."""
@@ -41,6 +46,8 @@ class DelayEstimator:
         self._ages.clear()
         self._counts[:] = 0
         self._net.clear()
+        self._net_sorted.clear()
+        self._net_nans = 0
         self.last_network_delay_s = None
         self.recovered.clear()
 
@@ -48,7 +55,13 @@ class DelayEstimator:
         """Ingest the reports that arrived since the previous controller step."""
         for a in feedback.arrivals:
             d = a.arrived_s - a.sent_s
+            if len(self._net) == self._net.maxlen:
+                self._forget(self._net[0])
             self._net.append(d)
+            if math.isnan(d):
+                self._net_nans += 1
+            else:
+                bisect.insort(self._net_sorted, d)
             self.last_network_delay_s = d
             self.recovered[a.seq] = d
             if len(self.recovered) > 4 * self.cfg.window:
@@ -62,6 +75,12 @@ class DelayEstimator:
                 self._counts[self._ages[0]] -= 1
             self._ages.append(age)
             self._counts[age] += 1
+
+    def _forget(self, d: float) -> None:
+        if math.isnan(d):
+            self._net_nans -= 1
+        else:
+            del self._net_sorted[bisect.bisect_left(self._net_sorted, d)]
 
     @property
     def observed(self) -> int:
@@ -106,20 +125,25 @@ class DelayEstimator:
         """Upper quantile of the recovered network delays in the window, s (Eq. 8's tau)."""
         if not self._net:
             return self.cfg.floor_steps * self.ts
-        return _quantile_linear(self._net, self.cfg.quantile)
+        if self._net_nans:
+            return math.nan  # as numpy: a NaN in the window
+        return _quantile_sorted(self._net_sorted, self.cfg.quantile)
 
 
 def _quantile_linear(values: Iterable[float], q: float) -> float:
     """``numpy.quantile(values, q)`` (method "linear"), bit for bit, without numpy's overhead.
-
-    With the sorted values v_0..v_{n-1}: h = (n - 1) q, i = floor(h), g = h - i, and
-    v_i + (v_{i+1} - v_i) g, evaluated as v_{i+1} - (v_{i+1} - v_i)(1 - g) when g >= 0.5
-    (numpy's ``_lerp``, which is exact at both ends).  NaN in the window gives NaN.
-    """
-    v = sorted(values)
-    n = len(v)
-    if math.isnan(sum(v)):  # a NaN (or +inf and -inf) in the window
+    NaN in the window gives NaN."""
+    v = list(values)
+    if any(math.isnan(x) for x in v):
         return math.nan
+    return _quantile_sorted(sorted(v), q)
+
+
+def _quantile_sorted(v: list[float], q: float) -> float:
+    """The linear quantile of the sorted, NaN-free values v_0..v_{n-1}: h = (n - 1) q,
+    i = floor(h), g = h - i, and v_i + (v_{i+1} - v_i) g, evaluated as
+    v_{i+1} - (v_{i+1} - v_i)(1 - g) when g >= 0.5 (numpy's ``_lerp``, exact at both ends)."""
+    n = len(v)
     h = (n - 1) * q
     if h >= n - 1:
         return float(v[-1])

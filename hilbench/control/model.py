@@ -73,27 +73,35 @@ class DiscreteModel:
     ts: float
 
 
+_TAYLOR12 = np.array([1.0 / math.factorial(k) for k in range(13)])
+_TAYLOR12_BLOCKS = np.ascontiguousarray(_TAYLOR12[:12].reshape(3, 4))
+
+
 def expm(m: FloatArray) -> FloatArray:
     """Matrix exponential by scaling and squaring with a degree-12 Taylor series.
 
-    For the small generators of this model (|A Ts| ~ 0.2) it agrees with scipy's Pade
-    ``expm`` to ~1e-15 relative and costs ~15 us instead of ~500 us.
+    The series is evaluated the Paterson-Stockmeyer way: with a^0..a^3 and a^4 = (a^2)^2,
+    T(a) = B0 + a^4 (B1 + a^4 (B2 + a^4 / 12!)) where B_i = sum_j a^j / (4i + j)! (one
+    product of the coefficient block with the stacked powers): 6 matrix products instead of
+    11.  For the small generators of this model (|A Ts| ~ 0.2) it agrees with scipy's Pade
+    ``expm`` to ~3e-15 relative (tests) and costs ~15 us instead of ~500 us.
     """
     norm = float(np.abs(m).sum(axis=1).max())
     s = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
     a = m / (2.0**s)
     n = a.shape[0]
-    # terms[k] = a^k / k!, built as (terms[k-1] a) / k; their sum over k taken in order
-    # (an axis-0 reduction adds the terms one after the other: I + a + a^2/2 + ...)
-    terms = np.empty((13, n, n))
-    terms[0] = np.eye(n)
-    terms[1] = a
-    buf = np.empty_like(a)
-    mm, div = np.matmul, np.divide
-    for k in range(2, 13):
-        mm(terms[k - 1], a, out=buf)
-        div(buf, k, out=terms[k])
-    out: FloatArray = terms.sum(axis=0)
+    mm = np.matmul
+    pw = np.empty((4, n, n))
+    pw[0] = np.eye(n)
+    pw[1] = a
+    mm(a, a, out=pw[2])
+    mm(pw[2], a, out=pw[3])
+    a4: FloatArray = mm(pw[2], pw[2])
+    blocks = (_TAYLOR12_BLOCKS @ pw.reshape(4, n * n)).reshape(3, n, n)
+    out: FloatArray = blocks[2] + _TAYLOR12[12] * a4
+    out = blocks[1] + mm(a4, out)
+    out = blocks[0] + mm(a4, out)
+    buf = np.empty_like(out)
     for _ in range(s):
         mm(out, out, out=buf)
         out, buf = buf, out

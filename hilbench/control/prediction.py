@@ -23,6 +23,7 @@ layout the controller consumes: column block m of width 1 + Nc holds model m's c
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,18 +206,55 @@ def predict_stacked(
     # only x0 and the response to move 0 are propagated (the other moves' responses are its
     # shifts, StackedPrediction): columns 2m, 2m+1 of model m
     drive_n = src.take(drive_idx)  # (Np, NX, 2M)
-    xr = np.empty((np_ + 2, NX, 2 * nm))
-    xr[0] = 0.0
-    xr[0, :, 0::2] = x0[:, None]
-    xr[np_ + 1] = 0.0
-    ad = model.ad
-    mm, add = np.matmul, np.add
-    rows = list(xr)
-    buf = np.empty((NX, 2 * nm))
-    for j, drive in enumerate(drive_n):
-        mm(ad, rows[j], out=buf)
-        add(buf, drive, out=rows[j + 1])
+    start = np.zeros((NX, 2 * nm))
+    start[:, 0::2] = x0[:, None]
+    xr = _propagate(model.ad, start, drive_n)
     return StackedPrediction(xr=xr, us=us, models=nm, nc=nc)
+
+
+def _block_size(np_: int) -> int:
+    """Periods per block of ``_propagate``: about sqrt(2 Np / 3) minimises its numpy calls
+    (~3 B for the powers and the fill, ~2 Np / B for the recursion)."""
+    return max(1, min(8, round(math.sqrt(2.0 * np_ / 3.0))))
+
+
+def _propagate(ad: FloatArray, start: FloatArray, drive: FloatArray) -> FloatArray:
+    """x(j+1) = Ad x(j) + drive(j), x(0) = start, j = 0..Np-1, in blocks of B periods.
+
+    The sequential recursion costs two numpy calls per period; in blocks,
+    x((b+1)B) = Ad^B x(bB) + sum_{l<B} Ad^(B-1-l) drive(bB+l) advances B periods with two
+    calls (the sums for all blocks in one batched product), and the B-1 states inside every
+    block then follow for all blocks at once.  The same states to rounding (the products are
+    associated differently; tests compare with the sequential recursion).  Returns
+    (Np+2, NX, W): rows 0..Np, then the zero row Np+1 that ``StackedPrediction`` gathers from.
+    """
+    np_, n, w = drive.shape
+    bsz = _block_size(np_)
+    nb = -(-np_ // bsz)
+    mm = np.matmul
+    if nb * bsz != np_:
+        padded = np.zeros((nb * bsz, n, w))
+        padded[:np_] = drive
+        drive = padded
+    blocks = drive.reshape(nb, bsz, n, w)
+    # powers Ad^(B-1) .. Ad^0, newest first, for the block sums; Ad^B for the recursion
+    pw = np.empty((bsz, n, n))
+    pw[bsz - 1] = np.eye(n)
+    for i in range(bsz - 2, -1, -1):
+        mm(ad, pw[i + 1], out=pw[i])
+    ad_b = mm(ad, pw[0])
+    sums = mm(pw, blocks).sum(axis=1)  # (nb, n, w)
+    full = np.empty((nb + 1, bsz, n, w))  # full[b, i] = x(bB + i)
+    full[0, 0] = start
+    heads = full[:, 0]  # a view: x(bB), b = 0..nb
+    for b in range(nb):
+        np.add(mm(ad_b, heads[b]), sums[b], out=heads[b + 1])
+    for i in range(1, bsz):
+        np.add(mm(ad, full[:nb, i - 1]), blocks[:, i - 1], out=full[:nb, i])
+    xr = np.empty((np_ + 2, n, w))
+    xr[: np_ + 1] = full.reshape(-1, n, w)[: np_ + 1]
+    xr[np_ + 1] = 0.0
+    return xr
 
 
 @functools.lru_cache(maxsize=256)

@@ -146,18 +146,38 @@ class Iso3888Centreline:
         # (xa, xb, ya, yb) of the two transitions
         self._ramps = ((b[1], b[2], y1, y3), (b[3], b[4], y3, y5))
 
+    def _ramp_arrays(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(xa, 1 / length) as (2, 1) columns and the (3, 2) weights of P, P', P'' in y, y',
+        y'' of the two transitions; rebuilt when ``_ramps`` is replaced (subclasses)."""
+        cached: tuple[object, tuple[FloatArray, FloatArray, FloatArray]] | None = getattr(
+            self, "_ramp_cache", None
+        )
+        if cached is not None and cached[0] is self._ramps:
+            return cached[1]
+        r = np.array(self._ramps, dtype=np.float64)  # (2, 4): xa, xb, ya, yb
+        length = r[:, 1] - r[:, 0]
+        rise = r[:, 3] - r[:, 2]
+        arrays = (
+            r[:, :1].copy(),
+            (1.0 / length)[:, None],
+            np.stack([rise, rise / length, rise / length**2]),
+        )
+        self._ramp_cache = (self._ramps, arrays)
+        return arrays
+
     def _derivs(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """y, y', y'' at ``x``: both transitions as one (2, n) evaluation of the smoothstep
+        (the controller calls this every step on its horizon's points)."""
         xs = _as_array(x)
-        y = np.zeros_like(xs)
-        dy = np.zeros_like(xs)
-        ddy = np.zeros_like(xs)
-        for xa, xb, ya, yb in self._ramps:
-            length = xb - xa
-            p, dp, ddp = smoothstep5((xs - xa) / length)
-            y += (yb - ya) * p
-            dy += (yb - ya) * dp / length
-            ddy += (yb - ya) * ddp / length**2
-        return y + self._ramps[0][2], dy, ddy
+        xa, inv_len, w = self._ramp_arrays()
+        s = np.clip((xs.reshape(1, -1) - xa) * inv_len, 0.0, 1.0)  # (2, n)
+        s2 = s * s
+        t = 1.0 - s
+        p = s2 * s * (10.0 + s * (6.0 * s - 15.0))
+        dp = 30.0 * s2 * (t * t)
+        ddp = 60.0 * s * t * (1.0 - 2.0 * s)
+        y = (w[0] @ p + self._ramps[0][2]).reshape(xs.shape)
+        return y, (w[1] @ dp).reshape(xs.shape), (w[2] @ ddp).reshape(xs.shape)
 
     def y(self, x: FloatArray | float) -> FloatArray:
         """Reference lateral position y_ref(x), m."""

@@ -110,6 +110,31 @@ def test_quantile_equals_numpy_bit_for_bit() -> None:
     assert math.isnan(_quantile_linear([0.01, math.nan], 0.5))
 
 
+def test_network_delay_bound_tracks_the_window_like_numpy() -> None:
+    """The incrementally sorted window gives numpy's quantile of the window at every step,
+    through wrap-around, ties, NaNs and infinities."""
+    rng = np.random.default_rng(6)
+    cfg = DelayEstimatorConfig(window=25, quantile=0.9)
+    est = DelayEstimator(TS, cfg)
+    window: list[float] = []
+    for k in range(600):
+        arrivals = []
+        for j in range(int(rng.integers(0, 3))):
+            d = float(np.round(rng.gamma(2.0, 0.01), 3 if k % 3 else 6))
+            if rng.random() < 0.02:
+                d = float(rng.choice([math.nan, math.inf, -math.inf]))
+            arrivals.append(ArrivalReport(seq=2 * k + j, sent_s=k * TS, arrived_s=k * TS + d))
+            window = [*window, (k * TS + d) - k * TS][-cfg.window :]
+        est.update(DelayFeedback(arrivals=tuple(arrivals)))
+        got = est.network_delay_bound_s()
+        if not window:
+            assert got == cfg.floor_steps * TS
+            continue
+        with np.errstate(invalid="ignore"):  # inf - inf in the interpolation: NaN, as ours
+            ref = float(np.quantile(np.array(window), cfg.quantile))
+        assert (math.isnan(got) and math.isnan(ref)) or got == ref, (k, got, ref)
+
+
 def test_delay_bound_equals_the_searchsorted_quantile() -> None:
     rng = np.random.default_rng(5)
     cfg = DelayEstimatorConfig(window=30, quantile=0.9, floor_steps=1, ceiling_steps=5)
@@ -189,7 +214,7 @@ def test_shifted_responses_equal_the_full_recursion(np_: int, nc: int, nm: int) 
     known[:, :, :6] += model.cd
     src = np.concatenate(([0.0], cgw.ravel(), known.ravel()))
     wide = _wide_recursion(model.ad, src.take(full_idx)[:, :6], x0, nm, width)
-    np.testing.assert_array_equal(sp.xs, wide)
+    np.testing.assert_allclose(sp.xs, wide, rtol=1e-12, atol=1e-14)  # blocked recursion
     np.testing.assert_array_equal(sp.us, src.take(u_idx))
     assert drive_idx.shape == (np_, 6, 2 * nm)
 
@@ -302,3 +327,19 @@ def test_daqp_warm_start_matches_cold_start() -> None:
     finally:
         qp.DaqpQp.solve = original  # type: ignore[method-assign]
     np.testing.assert_allclose(warm, cold_run, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("np_", [1, 2, 3, 5, 7, 20, 29, 30, 50, 80])
+def test_blocked_propagation_equals_the_sequential_recursion(np_: int) -> None:
+    rng = np.random.default_rng(np_)
+    x0 = np.array([0.1, 25.0, 0.02, 0.03, 0.4, 5.0])
+    a, b, c = continuous_jacobian(P, x0, 0.01)
+    ad = discretise(a, b, c, TS).ad
+    start = rng.normal(size=(6, 4))
+    drive = rng.normal(scale=0.1, size=(np_, 6, 4))
+    ref = [start]
+    for j in range(np_):
+        ref.append(ad @ ref[-1] + drive[j])
+    got = pm._propagate(ad, start, drive)
+    assert got.shape == (np_ + 2, 6, 4) and not np.any(got[-1])
+    np.testing.assert_allclose(got[: np_ + 1], np.array(ref), rtol=1e-12, atol=1e-12)
