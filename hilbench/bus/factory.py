@@ -15,10 +15,10 @@ Every bus is opened CAN FD capable, because the two target-angle frames are CAN 
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import ipaddress
 import socket
+import sys
 import zlib
 from typing import Any, NamedTuple
 
@@ -32,9 +32,11 @@ from hilbench.errors import BusError
 
 __all__ = [
     "INTERFACES",
+    "SO_RCVBUFFORCE",
     "UDP_PORT",
     "DetectedInterface",
     "detect_default_interface",
+    "enlarge_socket_rcvbuf",
     "open_bus",
     "udp_group_for",
 ]
@@ -124,13 +126,32 @@ def _open_udp_netns(channel: str, kwargs: dict[str, Any]) -> can.BusABC:
     return bus
 
 
+SO_RCVBUFFORCE: int | None = getattr(
+    socket, "SO_RCVBUFFORCE", 33 if sys.platform.startswith("linux") else None
+)
+"""Linux's SO_RCVBUFFORCE (33): Python's ``socket`` module does not export it (3.11)."""
+
+
+def enlarge_socket_rcvbuf(sock: socket.socket, size: int) -> int:
+    """Ask for a ``size``-byte receive buffer (forced past ``rmem_max`` where permitted);
+    the size the kernel reports afterwards (Linux reports twice what was granted)."""
+    for opt in (SO_RCVBUFFORCE, socket.SO_RCVBUF):
+        if opt is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, opt, size)
+            break
+        except OSError:
+            continue
+    return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+
+
 def _grow_receive_buffer(bus: can.BusABC, size: int = 4 << 20) -> None:
     """A bigger socket receive buffer: a busy reader must not drop datagrams (a real CAN
-    controller queue does not drop either).  Capped by the kernel's net.core.rmem_max."""
+    controller queue does not drop either).  Forced past net.core.rmem_max where permitted."""
     sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
     if isinstance(sock, socket.socket):
-        with contextlib.suppress(OSError):
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size)
+        enlarge_socket_rcvbuf(sock, size)
 
 
 def open_bus(interface: str, channel: str, **kwargs: Any) -> can.BusABC:

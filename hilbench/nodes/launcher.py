@@ -147,6 +147,8 @@ def node_stats(node: Node) -> dict[str, Any]:
         out["rejected_crc"] = crc
         out["rejected_counter"] = counter
         out["safe_reactions"] = safe
+    if isinstance(node, Recorder) and node.rcvbuf is not None:
+        out["rcvbuf_bytes"] = node.rcvbuf  # as the kernel reports it (twice the grant)
     return out
 
 

@@ -26,6 +26,7 @@ from typing import Any
 import can
 
 from hilbench.bus.convert import StreamGuards
+from hilbench.bus.factory import enlarge_socket_rcvbuf
 from hilbench.bus.log import CandumpLogWriter
 from hilbench.bus.messages import (
     BusMessage,
@@ -57,19 +58,15 @@ def _enlarge_rcvbuf(bus: can.BusABC) -> int | None:
     """Give ``bus``'s socket (socketcan) :data:`RCVBUF_BYTES`; the size it got, None if none.
 
     ``SO_RCVBUFFORCE`` (root) goes past ``net.core.rmem_max``; else ``SO_RCVBUF`` up to it.
+    Without the force a vcan0 socket holds ~550 frames at the default 212992-byte
+    ``rmem_max`` (768 bytes of kernel memory per classic frame, measured in the vcan VM),
+    which a recorder behind a 1 kHz fuzzer on a slow machine overruns: the kernel then drops
+    frames for the recorder alone, silently.
     """
     sock = getattr(bus, "socket", None)
     if not isinstance(sock, socket.socket):
         return None
-    for opt in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
-        if opt is None:
-            continue
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, opt, RCVBUF_BYTES)
-            break
-        except OSError:
-            continue
-    return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+    return enlarge_socket_rcvbuf(sock, RCVBUF_BYTES)
 
 
 class Recorder(Node):

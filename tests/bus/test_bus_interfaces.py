@@ -235,3 +235,22 @@ def test_vcan_up_gives_a_reason_inside_a_namespace(no_leftover_namespaces: None)
         assert "vcan0" in reason and "kernel" in reason
     else:
         assert reason.startswith("vcan0 is up")
+
+
+def test_receive_buffer_is_forced_past_rmem_max() -> None:
+    """Python does not export SO_RCVBUFFORCE; without it a vcan0 reader holds ~550 frames
+    and the recorder behind a fuzzer lost frames in the vcan VM."""
+    import os
+    import socket
+
+    from hilbench.bus.factory import SO_RCVBUFFORCE, enlarge_socket_rcvbuf
+
+    assert SO_RCVBUFFORCE == 33  # Linux's value (asm-generic/socket.h)
+    rmem_max = int(Path("/proc/sys/net/core/rmem_max").read_text())
+    want = 2 * rmem_max + (1 << 20)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        got = enlarge_socket_rcvbuf(sock, want)
+    if os.geteuid() == 0:  # CAP_NET_ADMIN: forced (the kernel reports twice the grant)
+        assert got == 2 * want
+    else:  # capped at rmem_max, no error
+        assert got == 2 * rmem_max
