@@ -61,12 +61,9 @@ def pin_lockstep(role: str) -> int | None:
     """Pin a clocked node of a lockstep run (not the recorder) to one shared CPU; that CPU.
 
     A kernel queues a looped-back frame (vcan, and UDP on ``lo``) on the sending CPU's backlog
-    and drains each CPU's backlog on its own.  When the draining is deferred (a loaded or
-    emulated machine), a node that moved to another CPU between two sends can see its second
-    frame delivered first, and two nodes on two CPUs can have their frames delivered in
-    different orders to different readers: seen in the vcan VM under a 1 kHz fuzzer, where a
-    VCU got the CLK_Tick before the last VEH_* frame it follows.  A lockstep period is one
-    node's turn at a time, so sharing one CPU costs no parallelism, and with every clocked
+    and drains each CPU's backlog on its own, so frames sent from two CPUs have no promised
+    order of delivery.  A lockstep period is one node's turn at a time, so sharing one CPU
+    costs no parallelism (measured: the same udp-netns throughput), and with every clocked
     node on one CPU there is one backlog and one order of delivery for every reader, as on a
     real CAN bus.  None when not pinned (``off``, the recorder, or no affinity support).
     """
