@@ -69,6 +69,11 @@ def fuzz_sidecar(ctx: BenchContext, log: Path) -> Iterator[None]:
         proc.wait(10.0)
 
 
+#: simulated seconds of the lockstep fuzz runs: long enough that a 1 kHz fuzzer gets a few
+#: hundred frames into a run that goes ~10x real time
+FUZZ_RUN_S = 5.0
+
+
 def _metrics_without_bus(m: dict[str, object]) -> str:
     keep = {k: v for k, v in m.items() if k != "bus"}
     return json.dumps(keep, sort_keys=True)
@@ -77,7 +82,7 @@ def _metrics_without_bus(m: dict[str, object]) -> str:
 @pytest.fixture(scope="module")
 def clean_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, object]]:
     tmp = tmp_path_factory.mktemp("clean")
-    path = scenario_file(tmp)
+    path = scenario_file(tmp, duration=FUZZ_RUN_S)
     res = run_bench(
         load_scenario(path),
         out_dir=tmp / "run",
@@ -95,7 +100,7 @@ def test_lockstep_run_under_fuzz_equals_the_clean_run(
     clean_run: tuple[Path, dict[str, object]],
     fault_table: FaultTable,
 ) -> None:
-    path = scenario_file(tmp_path)
+    path = scenario_file(tmp_path, duration=FUZZ_RUN_S)
     log = tmp_path / "fuzz.log"
     res = run_bench(
         load_scenario(path),
@@ -189,7 +194,7 @@ def _stray_clock(
 def test_stray_clock_frames_do_not_disturb_lockstep(
     tmp_path: Path, clean_run: tuple[Path, dict[str, object]], fault_table: FaultTable
 ) -> None:
-    path = scenario_file(tmp_path)
+    path = scenario_file(tmp_path, duration=FUZZ_RUN_S)
     forged: Counter[tuple[int, bytes]] = Counter()
     res = run_bench(
         load_scenario(path),

@@ -28,7 +28,7 @@ from hilbench.scenario import load_scenario
 
 from .conftest import ROOT, FaultTable, assert_nothing_lost, log_counts, needs_netns, scenario_file
 
-LONG = 10.0  # s of simulated time: the run is still going when the fault comes
+LONG = 30.0  # s of simulated time: the run is still going when the fault comes (~4 s wall)
 TRIGGER_LINES = 300  # about 20 lockstep periods into the run
 
 

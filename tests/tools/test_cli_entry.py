@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -31,9 +32,19 @@ def test_completion_is_enabled() -> None:
     runner = CliRunner()
     help_text = runner.invoke(app, ["--help"]).output
     assert "--install-completion" in help_text and "--show-completion" in help_text
-    script = runner.invoke(app, ["--show-completion", "bash"], prog_name="hilbench")
-    assert script.exit_code == 0, (script.output, script.exception)
-    assert "_HILBENCH_COMPLETE=complete_bash" in script.output
+    # naming the shell, not detecting it from the process tree (which depends on how the
+    # suite was started); typer takes the shell name only with detection off
+    script = subprocess.run(
+        [sys.executable, "-m", "hilbench", "--show-completion", "bash"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=60,
+        check=False,
+        env={**os.environ, "_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION": "1"},
+    )
+    assert script.returncode == 0, script.stderr
+    assert "_HILBENCH_COMPLETE=complete_bash" in script.stdout
     env = {"_HILBENCH_COMPLETE": "complete_bash", "COMP_WORDS": "hilbench ex", "COMP_CWORD": "1"}
     assert runner.invoke(app, [], prog_name="hilbench", env=env).output.split() == ["export"]
     env["COMP_WORDS"], env["COMP_CWORD"] = "hilbench export run.log --to ", "4"
