@@ -165,6 +165,17 @@ class DoMpcReference:
         mpc.set_tvp_fun(lambda _t: self._tvp)
         for k in range(np_ + 1):
             self._tvp["_tvp", k, "m"] = 1.0 if k < nc else 0.0
+        # per-step writes go straight into the structures' flat storage (``master``) at
+        # precomputed positions: ~0.1 ms per step, where writing entry by entry through the
+        # struct indexing costs ~1.9 ms at Np 20 (do-mpc's own share must not be inflated)
+        p_f, t_f = self._p.f, self._tvp.f
+        self._p_idx = [*p_f["_p", 0, "ad"], *p_f["_p", 0, "bd"], *p_f["_p", 0, "cd"]]
+        # stage k's cost is on x(k): k = 0 is a constant, k = Np is the terminal cost
+        self._ref_j = [max(k, 1) - 1 for k in range(np_ + 1)]
+        self._t_idx = [
+            *(t_f["_tvp", k, "psi_ref"][0] for k in range(np_ + 1)),
+            *(t_f["_tvp", k, "y_ref"][0] for k in range(np_ + 1)),
+        ]
         mpc.setup()
         self.mpc = mpc
         self._started = False
@@ -178,6 +189,19 @@ class DoMpcReference:
 
         mpc.solve = timed_solve  # make_step calls self.solve()
 
+    def write(
+        self,
+        ad: npt.NDArray[np.float64],
+        bd: npt.NDArray[np.float64],
+        cd: npt.NDArray[np.float64],
+        psi_ref: npt.NDArray[np.float64],
+        y_ref: npt.NDArray[np.float64],
+    ) -> None:
+        """The step's model matrices and references into do-mpc's parameter structures."""
+        self._p.master[self._p_idx] = np.concatenate([ad.ravel(order="F"), bd, cd])
+        j = self._ref_j
+        self._tvp.master[self._t_idx] = np.concatenate([psi_ref[j], y_ref[j]])
+
     def solve(self, state: VehicleState, last: float) -> DoMpcStep:
         """One step from the measured state to u(k), timed as a whole and in make_step."""
         fw0 = time.perf_counter_ns()
@@ -185,15 +209,7 @@ class DoMpcReference:
         x = state_vector(state)
         a, b, c = continuous_jacobian(self.ctrl.params, x, last)
         model = discretise(a, b, c, self.ctrl.ts)
-        self._p["_p", 0, "ad"] = model.ad
-        self._p["_p", 0, "bd"] = model.bd.reshape(NX, 1)
-        self._p["_p", 0, "cd"] = model.cd.reshape(NX, 1)
-        psi_ref, y_ref = references(self.ctrl, state, self.np)
-        # stage k's cost is on x(k): k = 0 is a constant, k = Np is the terminal cost
-        for k in range(self.np + 1):
-            j = max(k, 1) - 1
-            self._tvp["_tvp", k, "psi_ref"] = psi_ref[j]
-            self._tvp["_tvp", k, "y_ref"] = y_ref[j]
+        self.write(model.ad, model.bd, model.cd, *references(self.ctrl, state, self.np))
         x0 = np.append(x, last).reshape(-1, 1)
         if not self._started:
             self.mpc.x0 = x0

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
 import pytest
 
 SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
@@ -158,3 +159,24 @@ def test_each_backend_replays_its_own_loop(solver: str) -> None:
     assert row["solver"] == solver and row["failures"] == 0
     assert row["replay_max_diff_rad"] <= bc.REPLAY_TOL_RAD  # the loop recorded with it
     assert row["qp_solves"] == row["steps"] and row["iter_max"] >= 1
+
+
+def test_dompc_flat_writes_equal_the_struct_writes() -> None:
+    """The reference's fast per-step writes land where do-mpc's own indexing puts them."""
+    pytest.importorskip("do_mpc")
+    bd = _load("bench_dompc")
+    bc = _load("bench_controllers")
+    scn = bc.load_config(bc.SCENARIOS["paper-dlc-120"], bd.matched_overrides(6), steps=5)
+    ref = bd.DoMpcReference(bc.fresh_controller(scn), 6, 2)
+    rng = np.random.default_rng(1)
+    ad, b, c = rng.normal(size=(6, 6)), rng.normal(size=6), rng.normal(size=6)
+    psi, y = rng.normal(size=6), rng.normal(size=6)
+    ref.write(ad, b, c, psi, y)
+    assert np.array_equal(np.asarray(ref._p["_p", 0, "ad"]), ad)
+    assert np.array_equal(np.asarray(ref._p["_p", 0, "bd"]).ravel(), b)
+    assert np.array_equal(np.asarray(ref._p["_p", 0, "cd"]).ravel(), c)
+    for k in range(7):
+        j = max(k, 1) - 1
+        assert float(ref._tvp["_tvp", k, "psi_ref"]) == psi[j]
+        assert float(ref._tvp["_tvp", k, "y_ref"]) == y[j]
+        assert float(ref._tvp["_tvp", k, "m"]) == (1.0 if k < 2 else 0.0)
