@@ -34,6 +34,7 @@ from hilbench.bus.codec import Codec
 from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
 from hilbench.bus.netns import netns_available
 from hilbench.errors import BusError, ConfigError, NodeError
+from hilbench.nodes.affinity import lockstep_cpu, pin_this_thread
 from hilbench.nodes.base import Node
 from hilbench.nodes.context import (
     ROLES,
@@ -277,7 +278,10 @@ def _run_threads(
                 **extra,
             )
 
+        cpu = lockstep_cpu() if scn.clock.mode == "lockstep" else None
+
         def target(role: str) -> None:
+            pin_this_thread(cpu)  # the turns of a lockstep run on one CPU (nodes.affinity)
             try:
                 nodes[role].run()
             except Exception as exc:

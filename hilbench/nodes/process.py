@@ -26,6 +26,7 @@ from typing import Any
 
 from hilbench.bus.factory import open_bus
 from hilbench.errors import ConfigError, HilbenchError
+from hilbench.nodes.affinity import LOCKSTEP_CPU_ENV, pin_lockstep
 from hilbench.nodes.base import Node
 from hilbench.nodes.launcher import ROLES, make_node, node_stats
 from hilbench.scenario import load_scenario
@@ -49,37 +50,8 @@ RT_PRIORITIES = {"gateway": 80, "plant": 70, "vcu": 60}
 """SCHED_FIFO priority of each clocked node in a realtime run (the recorder: SCHED_OTHER)."""
 _PR_SET_TIMERSLACK = 29
 
-LOCKSTEP_CPU_ENV = "HILBENCH_LOCKSTEP_CPU"
-"""Environment variable: the CPU the clocked nodes of a lockstep run share (default: the lowest
-CPU this process may use), or ``off`` to leave them unpinned."""
-
 PROFILE_ENV = "HILBENCH_PROFILE"
 """Environment variable: a directory (relative: in the run directory) for per-node profiles."""
-
-
-def pin_lockstep(role: str) -> int | None:
-    """Pin a clocked node of a lockstep run (not the recorder) to one shared CPU; that CPU.
-
-    A kernel queues a looped-back frame (vcan, and UDP on ``lo``) on the sending CPU's backlog
-    and drains each CPU's backlog on its own, so frames sent from two CPUs have no promised
-    order of delivery.  A lockstep period is one node's turn at a time, so sharing one CPU
-    costs no parallelism (measured: the same udp-netns throughput), and with every clocked
-    node on one CPU there is one backlog and one order of delivery for every reader, as on a
-    real CAN bus.  None when not pinned (``off``, the recorder, or no affinity support).
-    """
-    want = os.environ.get(LOCKSTEP_CPU_ENV, "auto").strip().lower()
-    if role == "recorder" or want == "off" or not hasattr(os, "sched_setaffinity"):
-        return None
-    try:
-        allowed = os.sched_getaffinity(0)
-        cpu = min(allowed) if want in ("", "auto") else int(want)
-        os.sched_setaffinity(0, {cpu})
-    except (OSError, ValueError) as exc:
-        raise ConfigError(
-            f"{LOCKSTEP_CPU_ENV}={want!r}: expected 'auto', 'off' or a CPU this process may "
-            f"use ({exc})"
-        ) from exc
-    return cpu
 
 
 def _say(*words: str) -> None:

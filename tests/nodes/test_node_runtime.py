@@ -175,3 +175,19 @@ def test_pin_lockstep_shares_one_cpu_and_leaves_the_recorder(
     monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "fast")
     with pytest.raises(ConfigError, match="HILBENCH_LOCKSTEP_CPU='fast'"):
         process.pin_lockstep("vcu")
+
+
+def test_lockstep_cpu_must_be_one_this_process_may_use(monkeypatch: pytest.MonkeyPatch) -> None:
+    from hilbench.nodes import affinity
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "7")
+    with pytest.raises(ConfigError, match=r"allowed: \[0, 1\]"):
+        affinity.lockstep_cpu()
+    monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "auto")
+    assert affinity.lockstep_cpu() == 0
+    pinned: list[set[int]] = []
+    monkeypatch.setattr(os, "sched_setaffinity", lambda pid, cpus: pinned.append(set(cpus)))
+    affinity.pin_this_thread(None)
+    affinity.pin_this_thread(1)
+    assert pinned == [{1}]
