@@ -426,20 +426,29 @@ class WorkerPair:
 
     Only one of them runs at a time (the other waits on its pipe), so each sees the machine
     the way a process that runs only its controller does, while the alternation gives both
-    the same load over time.  Use as a context manager; reusable across configurations.
+    the same load over time.  With ``pin`` (the default, where two CPUs are allowed) each
+    side has a CPU of its own, so neither finds its caches emptied by the other's block:
+    unpinned, hilbench's 0.2-0.3 ms step ran ~40 % slower after each 25-step do-mpc block
+    than alone (docs/benchmarks.md).  Use as a context manager; reusable across
+    configurations.
     """
 
     SIDES = ("hilbench", "do-mpc")
 
-    def __init__(self) -> None:
+    def __init__(self, pin: bool = True) -> None:
         ctx = mp.get_context("spawn")
         self._conns: dict[str, Connection] = {}
         self._procs: list[BaseProcess] = []
-        for side in self.SIDES:
+        cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        self.cpus: dict[str, int] = {}
+        for i, side in enumerate(self.SIDES):
             parent, child = ctx.Pipe()
             proc = ctx.Process(target=_worker, args=(child, side), daemon=True)
             proc.start()
             child.close()
+            if pin and len(cpus) >= len(self.SIDES) and proc.pid is not None:
+                os.sched_setaffinity(proc.pid, {cpus[i]})
+                self.cpus[side] = cpus[i]
             self._conns[side] = parent
             self._procs.append(proc)
 
@@ -689,6 +698,11 @@ def main(argv: list[str] | None = None) -> int:
         "process, alternating every step; the first one given is the verdict's",
     )
     p.add_argument("--block", type=int, default=DEFAULT_BLOCK, help="steps per block")
+    p.add_argument(
+        "--no-pin",
+        action="store_true",
+        help="block method: leave both workers free to share CPUs (and caches)",
+    )
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
     if args.reps < 1 or args.block < 1:
@@ -710,14 +724,17 @@ def main(argv: list[str] | None = None) -> int:
         for n in args.nps
     ]
     if "block" in args.methods:
-        with WorkerPair() as pair:
+        with WorkerPair(pin=not args.no_pin) as pair:
             rows = [compare(c, pair) for c in configs]
+            pinned = pair.cpus
     else:
         rows = [compare(c) for c in configs]
+        pinned = {}
     ver = versions()
     print(
         f"do-mpc {ver['do_mpc']}, CasADi {ver['casadi']} (IPOPT, MUMPS); hilbench QP: "
-        f"{args.solver}; block {args.block} steps; times in ms per step"
+        f"{args.solver}; block {args.block} steps, workers pinned to CPUs {pinned or 'no'}; "
+        "times in ms per step"
     )
     print(format_table(rows))
     loads = [load0] + [r["loadavg_1min"] for r in rows]
@@ -726,7 +743,11 @@ def main(argv: list[str] | None = None) -> int:
         f"1-minute load average {min(loads):.1f}-{max(loads):.1f}"
     )
     if args.json is not None:
-        doc = {"environment": {**bc.environment(), **ver}, "rows": rows}
+        doc = {
+            "environment": {**bc.environment(), **ver},
+            "block_cpus": pinned,
+            "rows": rows,
+        }
         args.json.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     return 0
 
