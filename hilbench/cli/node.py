@@ -65,7 +65,8 @@ def node(
     out.mkdir(parents=True, exist_ok=True)
     # the launcher protocol (READY, PROGRESS, GO) and the process set-up (lockstep CPU,
     # realtime tuning) exactly as the launched node processes do them
-    from hilbench.nodes.process import _progress, _say, _wait_go, pin_lockstep, tune_realtime
+    from hilbench.nodes.affinity import pin_lockstep
+    from hilbench.nodes.process import _progress, _say, _wait_go, tune_realtime
 
     cpu = pin_lockstep(role) if scn.clock.mode == "lockstep" else None
     bus = open_bus(iface, channel)

@@ -60,7 +60,6 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.intp]
 DelayModel = Literal["none", "fixed", "uncertain"]
 G = 9.81
-_SOLVERS: dict[str, type[DenseQp] | type[DaqpQp]] = {"osqp": DenseQp, "daqp": DaqpQp}
 
 
 @dataclass(frozen=True, slots=True)

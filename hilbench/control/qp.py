@@ -59,10 +59,7 @@ def _pattern(mask: BoolArray) -> tuple[sp.csc_matrix, npt.NDArray[np.intp], npt.
 class DenseQp:
     """min 1/2 z'Pz + q'z  s.t.  l <= A z <= u, with fixed patterns ``p_mask`` and ``a_mask``."""
 
-    def __init__(
-        self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig | None = None
-    ) -> None:
-        settings = OsqpConfig() if settings is None else settings
+    def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
         n = p_mask.shape[0]
         if p_mask.shape != (n, n) or a_mask.shape[1] != n:
             raise SolverError(f"QP shape mismatch: P {p_mask.shape}, A {a_mask.shape}")
@@ -129,10 +126,7 @@ class DaqpQp:
     After a failed solve the next one starts cold.
     """
 
-    def __init__(
-        self, p_mask: BoolArray, a_mask: BoolArray, settings: DaqpConfig | None = None
-    ) -> None:
-        settings = DaqpConfig() if settings is None else settings
+    def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: DaqpConfig) -> None:
         try:
             import daqp
         except ImportError as exc:

@@ -26,21 +26,12 @@ from typing import Any
 
 from hilbench.bus.factory import open_bus
 from hilbench.errors import ConfigError, HilbenchError
-from hilbench.nodes.affinity import LOCKSTEP_CPU_ENV, pin_lockstep
+from hilbench.nodes.affinity import pin_lockstep
 from hilbench.nodes.base import Node
 from hilbench.nodes.launcher import ROLES, make_node, node_stats
 from hilbench.scenario import load_scenario
 
-__all__ = [
-    "LOCKSTEP_CPU_ENV",
-    "PROFILE_ENV",
-    "RT_ENV",
-    "RT_PRIORITIES",
-    "RT_SPIN_ENV",
-    "main",
-    "pin_lockstep",
-    "tune_realtime",
-]
+__all__ = ["PROFILE_ENV", "RT_ENV", "RT_PRIORITIES", "RT_SPIN_ENV", "main", "tune_realtime"]
 
 RT_ENV = "HILBENCH_RT"
 """Environment variable: ``auto`` (default) tunes realtime node processes, ``off`` does not."""

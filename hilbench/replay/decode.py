@@ -5,8 +5,8 @@ matter, not who wrote the file.  Records are emitted in period order while the l
 (memory stays bounded): period k is complete once the state of period k+2 has been seen, or at
 the end of the log.  Within that window the frames of a period may come in any order: a
 command or an SBW report logged before its period's state frames still lands in its period
-(vcan on a multi-CPU kernel does not always deliver frames of different senders in one order
-to every reader, docs/bench.md).
+(a log captured elsewhere need not hold one sender order: a kernel promises none for frames
+sent from different CPUs, docs/bench.md).
 
 The decoder judges every frame as the nodes do (:class:`~hilbench.bus.convert.StreamGuards`):
 foreign frames (unknown IDs, wrong lengths), bad CRCs and implausible counters are counted and

@@ -13,7 +13,7 @@ import pytest
 
 from hilbench.bus import ClockTick, Codec, GwDiag, VehPosition, VehStamp, open_bus
 from hilbench.errors import ConfigError
-from hilbench.nodes import process
+from hilbench.nodes import affinity, process
 from hilbench.nodes.base import MISS_LOG, Node, Received
 from hilbench.scenario import load_scenario
 
@@ -164,22 +164,20 @@ def test_pin_lockstep_shares_one_cpu_and_leaves_the_recorder(
     pinned: list[set[int]] = []
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3, 1, 2})
     monkeypatch.setattr(os, "sched_setaffinity", lambda pid, cpus: pinned.append(set(cpus)))
-    monkeypatch.delenv(process.LOCKSTEP_CPU_ENV, raising=False)
-    assert [process.pin_lockstep(r) for r in ("plant", "vcu", "gateway")] == [1, 1, 1]
+    monkeypatch.delenv(affinity.LOCKSTEP_CPU_ENV, raising=False)
+    assert [affinity.pin_lockstep(r) for r in ("plant", "vcu", "gateway")] == [1, 1, 1]
     assert pinned == [{1}, {1}, {1}]
-    assert process.pin_lockstep("recorder") is None and len(pinned) == 3
-    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "2")
-    assert process.pin_lockstep("vcu") == 2 and pinned[-1] == {2}
-    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "off")
-    assert process.pin_lockstep("vcu") is None and len(pinned) == 4
-    monkeypatch.setenv(process.LOCKSTEP_CPU_ENV, "fast")
+    assert affinity.pin_lockstep("recorder") is None and len(pinned) == 3
+    monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "2")
+    assert affinity.pin_lockstep("vcu") == 2 and pinned[-1] == {2}
+    monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "off")
+    assert affinity.pin_lockstep("vcu") is None and len(pinned) == 4
+    monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "fast")
     with pytest.raises(ConfigError, match="HILBENCH_LOCKSTEP_CPU='fast'"):
-        process.pin_lockstep("vcu")
+        affinity.pin_lockstep("vcu")
 
 
 def test_lockstep_cpu_must_be_one_this_process_may_use(monkeypatch: pytest.MonkeyPatch) -> None:
-    from hilbench.nodes import affinity
-
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
     monkeypatch.setenv(affinity.LOCKSTEP_CPU_ENV, "7")
     with pytest.raises(ConfigError, match=r"allowed: \[0, 1\]"):
