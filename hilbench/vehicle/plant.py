@@ -83,6 +83,206 @@ def _make_forces(params: VehicleParams, tyre: TyreModel, load_transfer: bool) ->
     return forces
 
 
+_Stepper = Callable[[list[float], float, float, int], tuple[list[float], float]]
+
+
+def _make_stepper(plant: VehiclePlant, tyre: TyreModel, load_transfer: bool) -> _Stepper:
+    """The RK4 loop of :meth:`VehiclePlant._integrate` with the right-hand side inlined.
+
+    The same floating-point operations in the same order as ``_integrate_reference`` (the
+    readable form: ``_rhs`` -> ``forces`` -> ``axle``, ``SteerByWire.derivatives``), so the
+    results are bit for bit the same (tests/vehicle/test_vehicle_plant.py checks it); what is
+    saved is ~10 Python calls and ~30 attribute lookups per evaluation, four evaluations per
+    1 ms step: the plant was a third of a lockstep bench run's CPU.  Real steering only (the
+    ideal-steering check model keeps the reference form).
+    """
+    params, sbw = plant.params, plant.sbw
+    law = StiffnessLaw.fit(params)
+    pacejka = law.kind == "pacejka89"
+    c1, c2 = law.c1, law.c2
+    mu, cc, ee = params.mu, params.mf_c, params.mf_e
+    lf, lr, vmin = params.lf, params.lr, params.v_slip_min
+    fzf0, fzr0 = 0.5 * params.fz_front_axle, 0.5 * params.fz_rear_axle
+    share_f = params.front_load_transfer_share if load_transfer else 0.0
+    share_r = (1.0 - params.front_load_transfer_share) if load_transfer else 0.0
+    magic = tyre == "magic-formula"
+    m, iz, roll_lag = params.mass, params.iz, params.roll_lag
+    vx_target, kp_v, ki_v, fx_max = plant.vx_target, plant._kp_v, plant._ki_v, plant._fx_max
+    lt_gain = plant._lt_gain
+    ratio = sbw.ratio
+    g = sbw.gains
+    kp, ki, kd, b = g.kp, g.ki, g.kd, g.b
+    tmax, load_per_newton = sbw.torque_max, sbw.load_per_newton
+    j, damping = params.steer_inertia, params.steer_damping
+    rate_max = sbw.rate_max
+    atan, sin, cos = math.atan, math.sin, math.cos
+
+    def axle(alpha: float, fz0: float, dfz: float, k_lin: float) -> float:
+        if dfz > fz0:
+            dfz = fz0
+        elif dfz < -fz0:
+            dfz = -fz0
+        total = 0.0
+        fz = fz0 + dfz
+        if fz > 0.0:
+            if pacejka:
+                u = fz / c2
+                k = 2.0 * c1 * u / (1.0 + u * u)
+            else:
+                k = k_lin * fz
+            if magic:
+                x = k / (cc * mu * fz) * alpha
+                total += mu * fz * sin(cc * atan(x - ee * (x - atan(x))))
+            else:
+                total += k * alpha
+        fz = fz0 - dfz
+        if fz > 0.0:
+            if pacejka:
+                u = fz / c2
+                k = 2.0 * c1 * u / (1.0 + u * u)
+            else:
+                k = k_lin * fz
+            if magic:
+                x = k / (cc * mu * fz) * alpha
+                total += mu * fz * sin(cc * atan(x - ee * (x - atan(x))))
+            else:
+                total += k * alpha
+        return total
+
+    def rhs(
+        psi: float,
+        vx: float,
+        vy: float,
+        r: float,
+        th: float,
+        om: float,
+        iq: float,
+        ei: float,
+        dfz: float,
+        ref: float,
+    ) -> tuple[float, ...]:
+        delta = th / ratio
+        v = vx if vx > vmin else vmin
+        fyf = axle(delta - atan((vy + lf * r) / v), fzf0, share_f * dfz, c1)
+        fyr = axle(-atan((vy - lr * r) / v), fzr0, share_r * dfz, c2)
+        cd, sd = cos(delta), sin(delta)
+        err_v = vx_target - vx
+        fx = kp_v * err_v + ki_v * ei
+        d_ei = err_v
+        if fx > fx_max:
+            fx = fx_max
+            d_ei = 0.0 if err_v > 0.0 else err_v
+        elif fx < -fx_max:
+            fx = -fx_max
+            d_ei = 0.0 if err_v < 0.0 else err_v
+        fy_body = fyf * cd + fyr
+        # SteerByWire.derivatives with the aligning load of fyf
+        err = ref - th
+        torque = kp * (b * ref - th) + ki * iq - kd * om
+        d_int = err
+        if torque > tmax:
+            torque = tmax
+            if err > 0.0:
+                d_int = 0.0
+        elif torque < -tmax:
+            torque = -tmax
+            if err < 0.0:
+                d_int = 0.0
+        cp, sp = cos(psi), sin(psi)
+        return (
+            vx * cp - vy * sp,
+            vx * sp + vy * cp,
+            r,
+            (fx - fyf * sd) / m + vy * r,
+            fy_body / m - vx * r,
+            (lf * fyf * cd - lr * fyr) / iz,
+            om,
+            (torque - damping * om + load_per_newton * fyf) / j,
+            d_int,
+            d_ei,
+            (lt_gain * fy_body / m - dfz) / roll_lag,
+        )
+
+    def integrate(
+        s: list[float], ref: float, target: float, steps: int
+    ) -> tuple[list[float], float]:
+        dt = plant.dt
+        half = 0.5 * dt
+        sixth = dt / 6.0
+        rate_half, rate_full = rate_max * half, rate_max * dt
+        x, y, psi, vx, vy, r, th, om, iq, ei, dfz = s
+        for _ in range(steps):
+            step = target - ref
+            ref_mid = (
+                ref + rate_half
+                if step > rate_half
+                else ref - rate_half
+                if step < -rate_half
+                else target
+            )
+            ref_end = (
+                ref + rate_full
+                if step > rate_full
+                else ref - rate_full
+                if step < -rate_full
+                else target
+            )
+            a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = rhs(
+                psi, vx, vy, r, th, om, iq, ei, dfz, ref
+            )
+            b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11 = rhs(
+                psi + half * a3,
+                vx + half * a4,
+                vy + half * a5,
+                r + half * a6,
+                th + half * a7,
+                om + half * a8,
+                iq + half * a9,
+                ei + half * a10,
+                dfz + half * a11,
+                ref_mid,
+            )
+            c1_, c2_, c3, c4, c5, c6, c7, c8, c9, c10, c11 = rhs(
+                psi + half * b3,
+                vx + half * b4,
+                vy + half * b5,
+                r + half * b6,
+                th + half * b7,
+                om + half * b8,
+                iq + half * b9,
+                ei + half * b10,
+                dfz + half * b11,
+                ref_mid,
+            )
+            d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11 = rhs(
+                psi + dt * c3,
+                vx + dt * c4,
+                vy + dt * c5,
+                r + dt * c6,
+                th + dt * c7,
+                om + dt * c8,
+                iq + dt * c9,
+                ei + dt * c10,
+                dfz + dt * c11,
+                ref_end,
+            )
+            x = x + sixth * (a1 + 2.0 * (b1 + c1_) + d1)
+            y = y + sixth * (a2 + 2.0 * (b2 + c2_) + d2)
+            psi = psi + sixth * (a3 + 2.0 * (b3 + c3) + d3)
+            vx = vx + sixth * (a4 + 2.0 * (b4 + c4) + d4)
+            vy = vy + sixth * (a5 + 2.0 * (b5 + c5) + d5)
+            r = r + sixth * (a6 + 2.0 * (b6 + c6) + d6)
+            th = th + sixth * (a7 + 2.0 * (b7 + c7) + d7)
+            om = om + sixth * (a8 + 2.0 * (b8 + c8) + d8)
+            iq = iq + sixth * (a9 + 2.0 * (b9 + c9) + d9)
+            ei = ei + sixth * (a10 + 2.0 * (b10 + c10) + d10)
+            dfz = dfz + sixth * (a11 + 2.0 * (b11 + c11) + d11)
+            ref = ref_end
+        return [x, y, psi, vx, vy, r, th, om, iq, ei, dfz], ref
+
+    return integrate
+
+
 class VehiclePlant:
     """The vehicle plant: ``advance(target_delta, duration)`` holds the target, integrates RK4.
 
@@ -119,6 +319,7 @@ class VehiclePlant:
         self._ki_v = m * params.speed_wn**2
         self._fx_max = params.mu * params.fz_rear_axle
         self._lt_gain = m * params.cg_height / params.track_width
+        self._stepper = None if ideal_steering else _make_stepper(self, tyre, load_transfer)
         self.reset(x=0.0)
 
     def reset(self, *, x: float, y: float = 0.0, psi: float = 0.0, t: float = 0.0) -> None:
@@ -211,6 +412,19 @@ class VehiclePlant:
         )
 
     def _integrate(self, target_pinion: float, steps: int) -> None:
+        if self._stepper is None:
+            self._integrate_reference(target_pinion, steps)
+            return
+        sbw = self.sbw
+        s = [self._x, self._y, self._psi, self._vx, self._vy, self._r]
+        s += [sbw.theta, sbw.omega, sbw.integral, self._ei, self._dfz]
+        s, sbw.ref = self._stepper(s, sbw.ref, target_pinion, steps)
+        self._x, self._y, self._psi, self._vx, self._vy, self._r = s[:6]
+        sbw.theta, sbw.omega, sbw.integral = s[6], s[7], s[8]
+        self._ei, self._dfz = s[9], s[10]
+
+    def _integrate_reference(self, target_pinion: float, steps: int) -> None:
+        """RK4 through :meth:`_rhs`: the readable form the fused stepper must equal."""
         sbw = self.sbw
         s = [
             self._x,

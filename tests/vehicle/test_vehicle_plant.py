@@ -128,3 +128,29 @@ def test_bad_construction_raises() -> None:
     with pytest.raises(ConfigError):
         plant.advance(math.nan, 0.001)
     assert plant.advance(0.0, 0.0).t == 0.0
+
+
+@pytest.mark.parametrize(
+    ("tyre", "load_transfer", "vx"),
+    [("magic-formula", True, 33.3), ("linear", False, 20.0), ("magic-formula", False, 3.0)],
+)
+def test_fused_stepper_equals_the_readable_rk4_bit_for_bit(
+    tyre: str, load_transfer: bool, vx: float
+) -> None:
+    """The inlined RK4 (the plant's hot loop) and ``_rhs`` through the reference loop take the
+    same steps to the last bit: a slalom with full-lock steps (motor torque and rate limit
+    saturate, the inner tyre unloads) and a speed target far off (the drive force clamps)."""
+    p = VehicleParams()
+    fast = VehiclePlant(p, vx_target=vx, tyre=tyre, load_transfer=load_transfer)  # type: ignore[arg-type]
+    slow = VehiclePlant(p, vx_target=vx, tyre=tyre, load_transfer=load_transfer)  # type: ignore[arg-type]
+    slow._stepper = None  # the reference RK4
+    fast._vx = slow._vx = 0.5 * vx  # the speed loop starts saturated
+    targets = [0.0, 0.6, -0.6, 0.02, -0.3, 0.6, 0.0, -0.01] * 6
+    saturated = False
+    for target in targets:
+        a = fast.advance(target, 0.1)
+        b = slow.advance(target, 0.1)
+        assert a == b
+        saturated |= abs(a.delta_rate) * p.steering_ratio >= 0.99 * p.max_handwheel_rate
+    assert saturated
+    assert fast._stepper is not None
