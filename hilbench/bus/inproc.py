@@ -17,6 +17,11 @@ a bench of four nodes in threads of one interpreter (docs/bench-bus.md has the f
 * **one total order**: a send distributes under the channel's lock, so two threads sending at
   once reach every receiver in the same order (the lockstep log relies on one total order).
 
+A bus can instead be a **tap** (:meth:`InProcessBus.set_tap`): the frames it accepts are
+handed to a callback in the sender's thread, under the channel's lock, in the one total order,
+instead of being queued.  The bench's recorder logs the ``virtual`` bus so: a fourth thread
+woken for each of ~15 frames a period cost a fifth of a lockstep run (docs/bench-bus.md).
+
 Stamps are the send time (``time.time()``), as on ``VirtualBus``; ``channel`` of a received
 frame is the channel name, ``is_rx`` is True (False on the sender's own echo, with
 ``receive_own_messages=True``).  Receive queues are unbounded ``queue.SimpleQueue`` objects
@@ -28,6 +33,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import can
@@ -79,6 +85,7 @@ class InProcessBus(can.BusABC):
         self._ids: frozenset[tuple[int, bool]] | None = None
         self._general = False  # filters set that are not all exact-ID: python-can's matching
         self._queue: queue.SimpleQueue[can.Message] = queue.SimpleQueue()
+        self._tap: Callable[[can.Message], None] | None = None
         super().__init__(channel=channel, **kwargs)
         self.channel_id = channel
         self.channel_info = f"hilbench in-process bus channel {channel}"
@@ -102,6 +109,12 @@ class InProcessBus(can.BusABC):
             return (msg.arbitration_id, msg.is_extended_id) in self._ids
         return not self._general or self._matches_filters(msg)
 
+    def set_tap(self, tap: Callable[[can.Message], None] | None) -> None:
+        """Hand accepted frames to ``tap`` (in the sender's thread, under the channel lock)
+        instead of queueing them; None queues again.  ``tap`` must not send on this channel
+        (the lock is not reentrant) and must not raise: an exception reaches the sender."""
+        self._tap = tap
+
     # -- send / receive --------------------------------------------------------------------------
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         """Deliver ``msg`` (one copy, stamped now) to every other bus on the channel whose
@@ -116,7 +129,10 @@ class InProcessBus(can.BusABC):
                     if self.receive_own_messages and bus._accepts(rx):
                         bus._queue.put(_copy(msg, stamp, self.channel_id, is_rx=False))
                 elif bus._accepts(rx):
-                    bus._queue.put(rx)
+                    if bus._tap is None:
+                        bus._queue.put(rx)
+                    else:
+                        bus._tap(rx)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         if not self._open:

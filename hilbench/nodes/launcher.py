@@ -288,10 +288,15 @@ def _run_threads(
                 errors.setdefault(role, exc)
                 failed.set()
 
+        recorder = nodes["recorder"]
+        assert isinstance(recorder, Recorder)
         threads = {
             r: threading.Thread(target=target, args=(r,), name=f"hilbench-{r}", daemon=True)
             for r in ROLES
+            if r != "recorder"  # a tap of the in-process bus (Recorder.start_tap)
         }
+        recorder.start_tap()
+        stack.callback(recorder.finish_tap)
         for t in threads.values():
             t.start()
         try:
@@ -318,6 +323,8 @@ def _run_threads(
         _stop_threads(threads, stops, outcome)
         for role, exc in errors.items():
             outcome.fail(f"{role} failed: {exc}")
+        if recorder.tap_error is not None:
+            outcome.fail(f"recorder failed: {recorder.tap_error}")
     return {r: node_stats(n) for r, n in nodes.items()}
 
 
@@ -330,7 +337,8 @@ def _stop_threads(
     interrupt each group is told to stop and gets :data:`STOP_GRACE_S`.
     """
     abort = outcome.failure is not None or outcome.interrupted
-    for group in STOP_ORDER:
+    for roles in STOP_ORDER:
+        group = tuple(r for r in roles if r in threads)  # a tap recorder has no thread
         for role in group:
             if abort:
                 stops[role].set()

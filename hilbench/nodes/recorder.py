@@ -7,6 +7,12 @@ announced), the latch time of an SBW_Status.  Only frames that pass their E2E ch
 clock (a corrupted forward or a stray frame is stamped with the time of the frame before it).
 In realtime the frames' own receive stamps are written.
 
+On a socket bus the recorder is a process of its own reading its socket.  On the in-process
+``virtual`` bus it is a **tap** (:meth:`Recorder.start_tap`): each frame is logged in the thread
+that sends it, under the bus lock that gives every receiver one order, so the log has the order
+a reader thread would see, without a fourth thread woken for every frame; the launcher ends it
+(:meth:`Recorder.finish_tap`) after the nodes, so every frame they sent is in the log.
+
 Every line is flushed as it is written, so a recorder killed mid-run leaves a log that is
 complete up to its last frame.  The recorder ends at the plant's STOP (a CLK_Tick with a good
 CRC and a plausible counter) or when stopped; then it drains what is still on its way until
@@ -93,6 +99,8 @@ class Recorder(Node):
         self._diag: OrderedDict[int, float] = OrderedDict()
         self.guards = StreamGuards()
         self.frames = 0
+        self.tap_error: BaseException | None = None
+        """Tap mode: what stopped the logging (e.g. a full disk); the launcher fails the run."""
 
     def _advance(self, msg: BusMessage | None) -> None:
         if msg is None:
@@ -121,6 +129,29 @@ class Recorder(Node):
         self.writer.on_message_received(rx.frame)
         self.frames += 1
 
+    # -- tap mode (in-process bus) ----------------------------------------------------------
+    def start_tap(self) -> None:
+        """Log the bus from its senders' threads (needs ``bus.set_tap``: InProcessBus)."""
+        set_tap = getattr(self.bus, "set_tap", None)
+        if set_tap is None:
+            raise TypeError(f"recorder: {type(self.bus).__name__} has no tap (in-process only)")
+        set_tap(self._on_tap)
+        self.ready()
+
+    def _on_tap(self, frame: can.Message) -> None:
+        if self.tap_error is not None:
+            return
+        try:
+            self._write(self.classify(frame))
+        except Exception as exc:  # the sender must not fail for the log
+            self.tap_error = exc
+
+    def finish_tap(self) -> None:
+        """Stop logging and close the log (after the nodes have stopped)."""
+        self.bus.set_tap(None)  # type: ignore[attr-defined]
+        self.writer.stop()
+
+    # -- thread / process mode ----------------------------------------------------------------
     def run(self) -> None:
         with stop_on_sigterm(self.stop_event):
             self._run()

@@ -109,3 +109,47 @@ def test_closed_bus_refuses_and_leaves_the_channel(buses: list[InProcessBus]) ->
         b.send(_frame(1))
     with pytest.raises(can.CanOperationError):
         b.recv(0.0)
+
+
+def test_a_tap_sees_the_readers_order_in_the_senders_thread(buses: list[InProcessBus]) -> None:
+    """A tap gets every accepted frame synchronously (in the sending thread, nothing queued),
+    in the order the queued readers get them, filters applied; None queues again."""
+    senders = [_open(buses, "hilbench-test-tap") for _ in range(3)]
+    reader = _open(buses, "hilbench-test-tap")
+    tap_bus = _open(buses, "hilbench-test-tap")
+    tap_bus.set_filters(
+        [{"can_id": 0x100 + i, "can_mask": 0x7FF, "extended": False} for i in range(3)]
+    )
+    tapped: list[tuple[int, bytes]] = []
+    threads_seen: set[str] = set()
+
+    def tap(m: can.Message) -> None:
+        threads_seen.add(threading.current_thread().name)
+        tapped.append((m.arbitration_id, bytes(m.data)))
+
+    tap_bus.set_tap(tap)
+    n = 200
+
+    def blast(bus: InProcessBus, base: int) -> None:
+        for k in range(n):
+            bus.send(_frame(base, k.to_bytes(2, "little")))
+        bus.send(_frame(0x200))  # filtered out of the tap
+
+    threads = [
+        threading.Thread(target=blast, args=(s, 0x100 + i), name=f"sender-{i}")
+        for i, s in enumerate(senders)
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    queued = []
+    while (m := reader.recv(0.0)) is not None:
+        if m.arbitration_id != 0x200:
+            queued.append((m.arbitration_id, bytes(m.data)))
+    assert len(tapped) == 3 * n and tapped == queued
+    assert threads_seen == {"sender-0", "sender-1", "sender-2"}
+    assert tap_bus._queue.qsize() == 0
+    tap_bus.set_tap(None)
+    senders[0].send(_frame(0x100))
+    assert tap_bus.recv(0.1) is not None and len(tapped) == 3 * n

@@ -8,11 +8,14 @@ from pathlib import Path
 
 import can
 import cantools
+import pytest
 from cantools.database.can import Database
 
 from hilbench.bus.codec import DEFAULT_DBC
+from hilbench.nodes import run_bench
+from hilbench.scenario import load_scenario
 
-from .conftest import bench_run, sim_run
+from .conftest import PAPER, bench_run, sim_run
 
 
 def test_latch_rule_is_visible_in_the_log(bench_dir: Path) -> None:
@@ -65,3 +68,27 @@ def test_cantools_decode_decodes_every_frame(bench_dir: Path) -> None:
     n = len(log.splitlines())
     assert out.count("::") == n  # one decoded message per line
     assert "Unknown frame id" not in out
+
+
+def test_a_failing_log_fails_a_virtual_run_and_names_the_recorder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The virtual run's recorder logs in the senders' threads: a write that fails (a full
+    disk) must stop neither the plant nor the run silently: the run fails naming it."""
+    from hilbench.bus.log import CandumpLogWriter
+    from hilbench.errors import NodeError
+
+    calls = {"n": 0}
+    original = CandumpLogWriter.on_message_received
+
+    def flaky(self: CandumpLogWriter, msg: can.Message) -> None:
+        calls["n"] += 1
+        if calls["n"] > 50:
+            raise OSError(28, "No space left on device")
+        original(self, msg)
+
+    monkeypatch.setattr(CandumpLogWriter, "on_message_received", flaky)
+    scn = load_scenario(PAPER, overrides={"duration_s": 0.5})
+    with pytest.raises(NodeError, match=r"recorder failed: .*No space left"):
+        run_bench(scn, out_dir=tmp_path / "run", base_dir=PAPER.parent, interface="virtual")
+    assert calls["n"] > 50

@@ -87,3 +87,17 @@ def test_vcu_recovers_every_drawn_delay(bench_dir: Path, interface: str) -> None
     assert arrived >= n - 4  # all but the last few, still in flight when the run ends
     assert tau["commands"] == arrived  # type: ignore[index]
     assert tau["max_abs_error_s"] <= 1e-6  # type: ignore[index]
+
+
+@pytest.mark.parametrize("interface", [i for i in interfaces() if i != "virtual"])
+def test_the_virtual_runs_tap_logs_what_a_recorder_process_reads(
+    bench_dir: Path, interface: object
+) -> None:
+    """On ``virtual`` the recorder is a tap of the in-process bus (frames logged in the
+    sender's thread); on a process bus it is a process reading its socket.  A lockstep run is
+    one total order on either, so one seed gives the same bus.log, byte for byte."""
+    assert isinstance(interface, str)
+    v = (bench_run(bench_dir, "virtual", 1).out_dir / "bus.log").read_bytes()
+    p = (bench_run(bench_dir, interface, 1).out_dir / "bus.log").read_bytes()
+    assert len(v) > 10000
+    assert v == p
