@@ -10,17 +10,22 @@ the whole command (start-up and log decoding included), median of ``--reps`` run
 0..reps-1), next to the ceiling: ``hilbench sim`` (no bus) on the same scenario.  Realtime:
 ``--seconds`` at Ts 0.02 s on ``udp-netns``, three processes: deadline misses per node and the
 gateway's release error (actual minus intended release time) p50/p99 (targets: no misses,
-p99 < 0.5 ms), ``--rt-reps`` runs (the verdict is the median run's).  The 1/5/15-minute load
-averages are printed before and after each part: the machine may be shared.
+p99 < 0.5 ms), ``--rt-reps`` runs (the verdict is the median run's).  Before each realtime
+run, a timer probe of the same length without the bench measures the machine's own wake-up
+lateness (the floor any node meets), a stall probe (an unpreemptable busy loop) the time the
+virtual CPU did not run at all; each reports the hypervisor's steal time.  The
+1/5/15-minute load averages are printed before and after each part: the machine may be shared.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import statistics
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -68,6 +73,126 @@ def ceiling(reps: int) -> float:
     return statistics.median(speeds)
 
 
+def steal_s() -> float:
+    """CPU time the hypervisor gave to others while this VM wanted it (all CPUs), s."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+MISS_MS = 2.0
+"""The bench's miss threshold: 10 % of the 20 ms period (hilbench/nodes/plant.py)."""
+
+
+def timer_probe(seconds: float, period_s: float = 0.005, spin_s: float = 0.001) -> dict[str, Any]:
+    """The machine's own timer floor, no bench: one thread wakes every ``period_s`` at an
+    absolute deadline with the nodes' hybrid wait (sleep, then poll the last ``spin_s``), at
+    the gateway's SCHED_FIFO priority where allowed, gc off.  How late each wake-up is shows
+    what the host alone does to a deadline; a wake-up later than :data:`MISS_MS` is what the
+    bench would count as a miss."""
+    late: list[float] = []
+    sched = "SCHED_OTHER"
+
+    def body() -> None:
+        nonlocal sched
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
+            sched = "SCHED_FIFO 80"
+        except (OSError, AttributeError):
+            pass
+        clock = time.monotonic
+        deadline = clock() + period_s
+        end = deadline + seconds
+        while deadline < end:
+            left = deadline - clock()
+            if left > spin_s:
+                time.sleep(left - spin_s)
+            while clock() < deadline:
+                pass
+            late.append(clock() - deadline)
+            deadline += period_s
+
+    st0 = steal_s()
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        t = threading.Thread(target=body, name="timer-probe")
+        t.start()
+        t.join()
+    finally:
+        if gc_was:
+            gc.enable()
+    ms = sorted(1e3 * x for x in late)
+    n = len(ms)
+    return {
+        "seconds": seconds,
+        "period_ms": 1e3 * period_s,
+        "sched": sched,
+        "wakeups": n,
+        "late_ms": {"p50": ms[n // 2], "p99": ms[int(0.99 * (n - 1))], "max": ms[-1]},
+        "late_over_miss": sum(1 for x in ms if x > MISS_MS),
+        "steal_s": steal_s() - st0,
+    }
+
+
+def stall_probe(seconds: float) -> dict[str, Any]:
+    """Gaps in a busy loop that nothing on this kernel can preempt: one thread at SCHED_FIFO
+    80 pinned to one CPU reads the clock in a loop (0.8 s spinning, 0.2 s asleep, so the
+    kernel's RT throttling never cuts in) and records every gap between two reads longer
+    than 0.5 ms.  A gap here is time the virtual CPU did not run at all (interrupts take
+    microseconds): what no scheduling choice of the bench can avoid."""
+    gaps: list[float] = []
+    spun = 0.0
+    info: dict[str, Any] = {}
+
+    def body() -> None:
+        nonlocal spun
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
+            info["sched"] = "SCHED_FIFO 80"
+        except (OSError, AttributeError):
+            info["sched"] = "SCHED_OTHER"
+        if hasattr(os, "sched_setaffinity"):
+            cpu = max(os.sched_getaffinity(0))
+            os.sched_setaffinity(0, {cpu})
+            info["cpu"] = cpu
+        clock = time.monotonic
+        end = clock() + seconds
+        while clock() < end:
+            t0 = last = clock()
+            stop = t0 + 0.8
+            while last < stop:
+                now = clock()
+                if now - last > 0.0005:
+                    gaps.append(now - last)
+                last = now
+            spun += last - t0
+            time.sleep(0.2)
+
+    st0 = steal_s()
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        t = threading.Thread(target=body, name="stall-probe")
+        t.start()
+        t.join()
+    finally:
+        if gc_was:
+            gc.enable()
+    ms = sorted(1e3 * g for g in gaps)
+    return {
+        **info,
+        "spun_s": spun,
+        "gaps_over_0_5ms": len(ms),
+        "gaps_over_miss": sum(1 for g in ms if g > MISS_MS),
+        "largest_ms": ms[-5:],
+        "steal_s": steal_s() - st0,
+    }
+
+
 def realtime(seconds: float) -> dict[str, Any]:
     scn = load_scenario(
         PAPER,
@@ -77,11 +202,13 @@ def realtime(seconds: float) -> dict[str, Any]:
             "track.run_out_m": 40.0 * seconds + 100.0,
         },
     )
+    st0 = steal_s()
     with tempfile.TemporaryDirectory() as tmp:
         r = run_bench(scn, out_dir=Path(tmp), base_dir=PAPER.parent, interface="udp-netns")
     nodes = r.metrics["bus"]["nodes"]  # type: ignore[index]
     return {
         "seconds": seconds,
+        "steal_s": steal_s() - st0,
         "samples": r.metrics["samples"],
         "deadline_misses": {k: v.get("deadline_misses") for k, v in nodes.items()},
         "release_error_ms": nodes["gateway"].get("release_error_ms"),
@@ -121,7 +248,27 @@ def main() -> None:
             print(f"realtime skipped: {why}")
         else:
             runs = []
+            probes = []
             for _ in range(args.rt_reps):
+                print(f"timer probe: {load()}")
+                pr = timer_probe(args.seconds)
+                probes.append(pr)
+                print(
+                    f"timer probe {args.seconds:g} s, no bench ({pr['sched']}, a wake-up every "
+                    f"{pr['period_ms']:g} ms): late p50 {pr['late_ms']['p50']:.3f} ms p99 "
+                    f"{pr['late_ms']['p99']:.3f} ms max {pr['late_ms']['max']:.3f} ms; "
+                    f"{pr['late_over_miss']} of {pr['wakeups']} later than {MISS_MS:g} ms; "
+                    f"steal {pr['steal_s']:.2f} s"
+                )
+                sp = stall_probe(args.seconds)
+                probes[-1]["stall"] = sp
+                print(
+                    f"stall probe {sp['spun_s']:.0f} s spinning ({sp['sched']}, CPU "
+                    f"{sp.get('cpu', '?')}): {sp['gaps_over_0_5ms']} gaps > 0.5 ms, "
+                    f"{sp['gaps_over_miss']} > {MISS_MS:g} ms, largest "
+                    f"{', '.join(f'{g:.2f}' for g in sp['largest_ms'])} ms; steal "
+                    f"{sp['steal_s']:.2f} s"
+                )
                 print(f"realtime: {load()}")
                 res = realtime(args.seconds)
                 res["load_after"] = os.getloadavg()
@@ -132,8 +279,8 @@ def main() -> None:
                     f"realtime udp-netns {args.seconds:g} s: deadline misses "
                     f"{res['deadline_misses']}; release error p50 "
                     f"{rel.get('p50', float('nan')):.3f} ms p99 {rel.get('p99', float('nan')):.3f}"
-                    f" ms max {rel.get('max', float('nan')):.3f} ms: "
-                    f"{'PASS' if res['verdict'] else 'FAIL'} ({load()})"
+                    f" ms max {rel.get('max', float('nan')):.3f} ms; steal "
+                    f"{res['steal_s']:.2f} s: {'PASS' if res['verdict'] else 'FAIL'} ({load()})"
                 )
                 runs.append(res)
             med = sorted(runs, key=lambda r: (r["release_error_ms"] or {}).get("p99", 1e9))
@@ -141,6 +288,7 @@ def main() -> None:
             if args.rt_reps > 1:
                 print(f"realtime median run: {'PASS' if verdict else 'FAIL'}")
             out["realtime"] = runs
+            out["timer-probe"] = probes
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=2, sort_keys=True))
 
