@@ -63,9 +63,10 @@ from hilbench.vehicle.state import VehicleState
 
 #: hilbench must be at least this many times faster (p50 step time ratio)
 TARGET_RATIO = 20.0
-#: timing methods: "block" (two worker processes, alternating blocks; the headline) and "step"
-#: (one process, alternating every step)
-METHODS = ("block", "step")
+#: timing methods: "time" (two worker processes, do-mpc blocks alternating with hilbench for
+#: the same wall time; the headline), "block" (the same workers, blocks of equal step counts)
+#: and "step" (one process, alternating every step)
+METHODS = ("time", "block", "step")
 #: steps per block of the block method (25 periods = 0.5 s of the 20 ms loop)
 DEFAULT_BLOCK = 25
 #: the first inputs of do-mpc and of hilbench's QP solved to a tight OSQP tolerance must agree
@@ -358,6 +359,46 @@ class _DoMpcSide:
         }
 
 
+class _HilCycler:
+    """hilbench's side of the ``time`` method: runs for a wall-time budget from its cursor,
+    starting a fresh controller (a new pass over the recording) whenever it reaches the end;
+    ``collect`` returns the passes completed since the last ``collect``, concatenated."""
+
+    def __init__(self, scn: Scenario, solver: str, rec: RecordedInputs) -> None:
+        self.scn, self.solver, self.rec = scn, solver, rec
+        self.done: list[dict[str, Any]] = []
+        gc.collect()  # once: a collection costs ~30 ms here, a pass at Np 20 ~100 ms
+        self._fresh()
+
+    def _fresh(self) -> None:
+        self.side = _HilSide(self.scn, self.solver, self.rec)
+        self.cursor = 0
+
+    def _step(self) -> None:
+        self.side.run(self.cursor, self.cursor + 1)
+        self.cursor += 1
+        if self.cursor == len(self.rec.inputs):
+            self.done.append(self.side.result())
+            self._fresh()
+
+    def run_for(self, seconds: float) -> None:
+        end = time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            self._step()
+
+    def collect(self) -> dict[str, Any]:
+        while not self.done:  # at least one whole pass
+            self._step()
+        done, self.done = self.done, []
+        return {
+            "wall": np.concatenate([d["wall"] for d in done]),
+            "cpu": np.concatenate([d["cpu"] for d in done]),
+            "delta": done[-1]["delta"],
+            "failures": max(int(d["failures"]) for d in done),
+            "passes": len(done),
+        }
+
+
 def _make_pass(hil: dict[str, Any], dm: dict[str, Any]) -> Pass:
     return Pass(
         hil_wall=hil["wall"],
@@ -380,13 +421,16 @@ def _worker(conn: Connection, side: str) -> None:
     Messages (parent -> worker, each answered): ``("load", scn, solver, rec)`` keeps the
     recording; ``("start",)`` builds a fresh controller / do-mpc problem (one pass);
     ``("run", a, b)`` times steps a..b-1, the controller's warm state carried over from the
-    previous block; ``("result",)`` returns the pass's arrays; ``("exit",)`` ends the process.
+    previous block; ``("result",)`` returns the pass's arrays; ``("cycle",)``,
+    ``("run_for", s)``, ``("collect",)`` drive hilbench's side of the ``time`` method
+    (``_HilCycler``); ``("exit",)`` ends the process.
     Errors are sent back as ``("error", traceback)``.
     """
     scn: Scenario | None = None
     solver = "daqp"
     rec: RecordedInputs | None = None
     runner: _HilSide | _DoMpcSide | None = None
+    cycler: _HilCycler | None = None
     while True:
         msg = conn.recv()
         try:
@@ -409,6 +453,20 @@ def _worker(conn: Connection, side: str) -> None:
                     raise RuntimeError("run before start")
                 runner.run(msg[1], msg[2])
                 reply = None
+            elif msg[0] == "cycle":  # the time method (hilbench only)
+                if scn is None or rec is None:
+                    raise RuntimeError("cycle before load")
+                cycler = _HilCycler(scn, solver, rec)
+                reply = None
+            elif msg[0] == "run_for":
+                if cycler is None:
+                    raise RuntimeError("run_for before cycle")
+                cycler.run_for(float(msg[1]))
+                reply = None
+            elif msg[0] == "collect":
+                if cycler is None:
+                    raise RuntimeError("collect before cycle")
+                reply = cycler.collect()
             elif msg[0] == "result":
                 if runner is None:
                     raise RuntimeError("result before start")
@@ -477,6 +535,30 @@ class WorkerPair:
                 for side in self.SIDES:
                     self.call(side, "run", a, b)
             out.append(_make_pass(self.call("hilbench", "result"), self.call("do-mpc", "result")))
+        return out
+
+    def time_passes(
+        self, scn: Scenario, rec: RecordedInputs, solver: str, reps: int, block: int
+    ) -> list[Pass]:
+        """``reps`` do-mpc passes in blocks of ``block`` steps; after each block hilbench runs
+        for as long as that block took (its passes back to back, fresh controller each).
+
+        Both sides then spend the same wall time on the machine, in the same intervals, and
+        each runs long enough to be warm: with blocks of equal step counts hilbench's
+        25-step block lasts ~5 ms after ~125 ms idle, and its first step in a block measured
+        0.9-1.0 ms against ~0.2 ms later in the block (docs/benchmarks.md)."""
+        for side in self.SIDES:
+            self.call(side, "load", scn, solver, rec)
+        n = len(rec.inputs)
+        out: list[Pass] = []
+        self.call("hilbench", "cycle")
+        for _ in range(reps):
+            self.call("do-mpc", "start")
+            for a in range(0, n, block):
+                t0 = time.perf_counter()
+                self.call("do-mpc", "run", a, min(n, a + block))
+                self.call("hilbench", "run_for", time.perf_counter() - t0)
+            out.append(_make_pass(self.call("hilbench", "collect"), self.call("do-mpc", "result")))
         return out
 
     def close(self) -> None:
@@ -559,11 +641,11 @@ def compare(cfg: CompareConfig, pair: WorkerPair | None = None) -> dict[str, Any
     for m in cfg.methods:
         if m == "step":
             by_method[m] = [step_interleaved_pass(scn, rec, cfg.solver) for _ in range(cfg.reps)]
-        elif pair is not None:
-            by_method[m] = pair.passes(scn, rec, cfg.solver, cfg.reps, cfg.block)
-        else:
-            with WorkerPair() as own:
-                by_method[m] = own.passes(scn, rec, cfg.solver, cfg.reps, cfg.block)
+            continue
+        with contextlib.ExitStack() as stack:
+            wp = pair if pair is not None else stack.enter_context(WorkerPair())
+            run = wp.time_passes if m == "time" else wp.passes
+            by_method[m] = run(scn, rec, cfg.solver, cfg.reps, cfg.block)
     passes = [p for m in cfg.methods for p in by_method[m]]
     recorded = np.asarray(full.deltas)
     u_dm = passes[0].dm_u
@@ -632,8 +714,10 @@ def format_table(rows: list[dict[str, Any]]) -> str:
         f"{'|du0| tight':>11}  same / >=20x wall/cpu"
     )
     lines = [
-        "ms per step (medians over passes); method: block = two worker processes, blocks "
-        "alternating; step = one process, every step hilbench then do-mpc; hil/dm p50, p99: "
+        "ms per step (medians over passes); method: time = two worker processes, each "
+        "do-mpc block followed by hilbench for the same wall time; block = the same "
+        "workers, blocks of equal step counts; step = one process, every step hilbench "
+        "then do-mpc; hil/dm p50, p99: "
         "wall clock, cpu: thread CPU p50; hil: PredictiveController.step, dm: do-mpc's "
         "whole step (the same work: linearise + ZOH at the measured state, references, "
         "solve), mk: its make_step alone (CPU p50); nlpsol: the CasADi/IPOPT call (wall); "
@@ -694,14 +778,15 @@ def main(argv: list[str] | None = None) -> int:
         nargs="+",
         choices=METHODS,
         default=list(METHODS),
-        help="block: two worker processes, alternating blocks (the headline); step: one "
-        "process, alternating every step; the first one given is the verdict's",
+        help="time: two worker processes, each do-mpc block followed by hilbench for as "
+        "long (the headline); block: the same workers, blocks of equal step counts; step: "
+        "one process, alternating every step; the first one given is the verdict's",
     )
     p.add_argument("--block", type=int, default=DEFAULT_BLOCK, help="steps per block")
     p.add_argument(
         "--no-pin",
         action="store_true",
-        help="block method: leave both workers free to share CPUs (and caches)",
+        help="time/block methods: leave both workers free to share CPUs (and caches)",
     )
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
@@ -723,7 +808,7 @@ def main(argv: list[str] | None = None) -> int:
         for s in args.scenarios
         for n in args.nps
     ]
-    if "block" in args.methods:
+    if "block" in args.methods or "time" in args.methods:
         with WorkerPair(pin=not args.no_pin) as pair:
             rows = [compare(c, pair) for c in configs]
             pinned = pair.cpus

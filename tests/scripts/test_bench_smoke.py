@@ -117,14 +117,39 @@ def test_dompc_solves_the_same_problem() -> None:
     assert row["same_problem"] == "PASS"
     assert row["replay_max_diff_rad"] <= 1e-9  # both methods replay the closed loop exactly
     assert row["dompc_pass_spread_rad"] < 1e-9  # do-mpc answers the same in both methods
-    assert row["headline"] == "block" and list(row["methods"]) == ["block", "step"]
+    assert row["headline"] == "time" and list(row["methods"]) == ["time", "block", "step"]
     for m in row["methods"].values():
         assert m["passes"] == 1
         assert m["dompc_p50_ms"] > 0.0 and m["hilbench_cpu_p50_ms"] > 0.0
         assert m["ratio_cpu_p50"] == pytest.approx(m["dompc_cpu_p50_ms"] / m["hilbench_cpu_p50_ms"])
     assert row["ratio_p50"] == pytest.approx(row["dompc_p50_ms"] / row["hilbench_p50_ms"])
-    assert row["ratio_p50"] == row["methods"]["block"]["ratio_p50"]
-    assert "block" in bd.format_table([row]) and "step" in bd.format_table([row])
+    assert row["ratio_p50"] == row["methods"]["time"]["ratio_p50"]
+    table = bd.format_table([row])
+    assert all(f" {m} " in table for m in ("time", "block", "step"))
+
+
+def test_dompc_time_method_gives_hilbench_the_same_wall_time() -> None:
+    """The time method: after each do-mpc block hilbench runs for as long, whole passes back
+    to back (fresh controller each), so it makes several passes per do-mpc pass."""
+    pytest.importorskip("do_mpc")
+    bd = _load("bench_dompc")
+    cfg = bd.CompareConfig(
+        scenario="paper-dlc-120", np=10, reps=1, steps=60, block=20, methods=("time",)
+    )
+    with bd.WorkerPair() as pair:
+        rows = [bd.compare(cfg, pair)]
+        scn = bd.bc.with_solver(
+            bd.bc.load_config(bd.bc.SCENARIOS["paper-dlc-120"], bd.matched_overrides(10), steps=60),
+            "daqp",
+        )
+        full = bd.bc.record(scn)
+        rec = bd.RecordedInputs(inputs=full.inputs, last=full.last)
+        (p,) = pair.time_passes(scn, rec, "daqp", 1, 20)
+    assert rows[0]["same_problem"] == "PASS" and rows[0]["replay_max_diff_rad"] <= 1e-9
+    assert p.dm_cpu.size == 60 and p.hil_cpu.size % 60 == 0
+    assert p.hil_cpu.size >= 2 * 60  # do-mpc's step is >= 10x slower: many hilbench passes
+    hil_s, dm_s = p.hil_wall.sum() / 1e9, p.dm_wall.sum() / 1e9
+    assert 0.3 * dm_s <= hil_s <= 1.5 * dm_s  # timed steps take most of the matched budget
 
 
 def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
