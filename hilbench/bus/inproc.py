@@ -20,7 +20,7 @@ a bench of four nodes in threads of one interpreter (docs/bench-bus.md has the f
 A bus can instead be a **tap** (:meth:`InProcessBus.set_tap`): the frames it accepts are
 handed to a callback in the sender's thread, under the channel's lock, in the one total order,
 instead of being queued.  The bench's recorder logs the ``virtual`` bus so: a fourth thread
-woken for each of ~15 frames a period cost a fifth of a lockstep run (docs/bench-bus.md).
+woken for each of ~16 frames a period cost a fifth of a lockstep run (docs/bench-bus.md).
 
 Stamps are the send time (``time.time()``), as on ``VirtualBus``; ``channel`` of a received
 frame is the channel name, ``is_rx`` is True (False on the sender's own echo, with

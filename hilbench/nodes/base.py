@@ -195,9 +195,9 @@ class Node:
         frame = self.bus.recv(timeout)
         if frame is None:
             return None
-        return self.classify(frame)
+        return self.ingest(frame)
 
-    def classify(self, frame: can.Message) -> Received:
+    def ingest(self, frame: can.Message) -> Received:
         """A received frame, counted and decoded if ours (what :meth:`recv` returns)."""
         self.stats.received += 1
         ids = self._decode_ids

@@ -142,7 +142,7 @@ class Recorder(Node):
         if self.tap_error is not None:
             return
         try:
-            self._write(self.classify(frame))
+            self._write(self.ingest(frame))
         except Exception as exc:  # the sender must not fail for the log
             self.tap_error = exc
 
