@@ -27,6 +27,7 @@ import statistics
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -87,6 +88,37 @@ MISS_MS = 2.0
 """The bench's miss threshold: 10 % of the 20 ms period (hilbench/nodes/plant.py)."""
 
 
+def _probe_thread(name: str, body: Callable[[], None], *, pin: bool = False) -> dict[str, Any]:
+    """Run ``body`` in a thread of its own at SCHED_FIFO 80 where allowed (pinned to the last
+    CPU with ``pin``), this process's gc off; what it got, and the steal time meanwhile."""
+    info: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
+            info["sched"] = "SCHED_FIFO 80"
+        except (OSError, AttributeError):
+            info["sched"] = "SCHED_OTHER"
+        if pin and hasattr(os, "sched_setaffinity"):
+            cpu = max(os.sched_getaffinity(0))
+            os.sched_setaffinity(0, {cpu})
+            info["cpu"] = cpu
+        body()
+
+    st0 = steal_s()
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        t = threading.Thread(target=run, name=name)
+        t.start()
+        t.join()
+    finally:
+        if gc_was:
+            gc.enable()
+    info["steal_s"] = steal_s() - st0
+    return info
+
+
 def timer_probe(seconds: float, period_s: float = 0.005, spin_s: float = 0.001) -> dict[str, Any]:
     """The machine's own timer floor, no bench: one thread wakes every ``period_s`` at an
     absolute deadline with the nodes' hybrid wait (sleep, then poll the last ``spin_s``), at
@@ -94,15 +126,8 @@ def timer_probe(seconds: float, period_s: float = 0.005, spin_s: float = 0.001) 
     what the host alone does to a deadline; a wake-up later than :data:`MISS_MS` is what the
     bench would count as a miss."""
     late: list[float] = []
-    sched = "SCHED_OTHER"
 
     def body() -> None:
-        nonlocal sched
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
-            sched = "SCHED_FIFO 80"
-        except (OSError, AttributeError):
-            pass
         clock = time.monotonic
         deadline = clock() + period_s
         end = deadline + seconds
@@ -115,26 +140,16 @@ def timer_probe(seconds: float, period_s: float = 0.005, spin_s: float = 0.001) 
             late.append(clock() - deadline)
             deadline += period_s
 
-    st0 = steal_s()
-    gc_was = gc.isenabled()
-    gc.disable()
-    try:
-        t = threading.Thread(target=body, name="timer-probe")
-        t.start()
-        t.join()
-    finally:
-        if gc_was:
-            gc.enable()
+    info = _probe_thread("timer-probe", body)
     ms = sorted(1e3 * x for x in late)
     n = len(ms)
     return {
         "seconds": seconds,
         "period_ms": 1e3 * period_s,
-        "sched": sched,
+        **info,
         "wakeups": n,
         "late_ms": {"p50": ms[n // 2], "p99": ms[int(0.99 * (n - 1))], "max": ms[-1]},
         "late_over_miss": sum(1 for x in ms if x > MISS_MS),
-        "steal_s": steal_s() - st0,
     }
 
 
@@ -146,19 +161,9 @@ def stall_probe(seconds: float) -> dict[str, Any]:
     microseconds): what no scheduling choice of the bench can avoid."""
     gaps: list[float] = []
     spun = 0.0
-    info: dict[str, Any] = {}
 
     def body() -> None:
         nonlocal spun
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
-            info["sched"] = "SCHED_FIFO 80"
-        except (OSError, AttributeError):
-            info["sched"] = "SCHED_OTHER"
-        if hasattr(os, "sched_setaffinity"):
-            cpu = max(os.sched_getaffinity(0))
-            os.sched_setaffinity(0, {cpu})
-            info["cpu"] = cpu
         clock = time.monotonic
         end = clock() + seconds
         while clock() < end:
@@ -172,16 +177,7 @@ def stall_probe(seconds: float) -> dict[str, Any]:
             spun += last - t0
             time.sleep(0.2)
 
-    st0 = steal_s()
-    gc_was = gc.isenabled()
-    gc.disable()
-    try:
-        t = threading.Thread(target=body, name="stall-probe")
-        t.start()
-        t.join()
-    finally:
-        if gc_was:
-            gc.enable()
+    info = _probe_thread("stall-probe", body, pin=True)
     ms = sorted(1e3 * g for g in gaps)
     return {
         **info,
@@ -189,7 +185,6 @@ def stall_probe(seconds: float) -> dict[str, Any]:
         "gaps_over_0_5ms": len(ms),
         "gaps_over_miss": sum(1 for g in ms if g > MISS_MS),
         "largest_ms": ms[-5:],
-        "steal_s": steal_s() - st0,
     }
 
 

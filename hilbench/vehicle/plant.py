@@ -38,16 +38,16 @@ _Forces = tuple[float, float, float, float]
 _ForceFn = Callable[[float, float, float, float, float], _Forces]
 
 
-def _make_forces(params: VehicleParams, tyre: TyreModel, load_transfer: bool) -> _ForceFn:
-    """Closure (vx, vy, r, delta, dfz) -> (alpha_f, alpha_r, Fyf, Fyr), axle forces in N."""
+_AxleFn = Callable[[float, float, float, float], float]
+
+
+def _make_axle(params: VehicleParams, tyre: TyreModel) -> tuple[_AxleFn, float, float]:
+    """Closure (alpha, Fz0, dFz, K per N of load) -> axle force, N (the inner and the outer
+    tyre at Fz0 -+ dFz); with the linear slopes (front, rear) it takes."""
     law = StiffnessLaw.fit(params)
     pacejka = law.kind == "pacejka89"
     c1, c2 = law.c1, law.c2
     mu, cc, ee = params.mu, params.mf_c, params.mf_e
-    lf, lr, vmin = params.lf, params.lr, params.v_slip_min
-    fzf0, fzr0 = 0.5 * params.fz_front_axle, 0.5 * params.fz_rear_axle
-    share_f = params.front_load_transfer_share if load_transfer else 0.0
-    share_r = (1.0 - params.front_load_transfer_share) if load_transfer else 0.0
     magic = tyre == "magic-formula"
     atan, sin = math.atan, math.sin
 
@@ -72,6 +72,18 @@ def _make_forces(params: VehicleParams, tyre: TyreModel, load_transfer: bool) ->
                 total += k * alpha
         return total
 
+    return axle, c1, c2
+
+
+def _make_forces(params: VehicleParams, tyre: TyreModel, load_transfer: bool) -> _ForceFn:
+    """Closure (vx, vy, r, delta, dfz) -> (alpha_f, alpha_r, Fyf, Fyr), axle forces in N."""
+    axle, c1, c2 = _make_axle(params, tyre)
+    lf, lr, vmin = params.lf, params.lr, params.v_slip_min
+    fzf0, fzr0 = 0.5 * params.fz_front_axle, 0.5 * params.fz_rear_axle
+    share_f = params.front_load_transfer_share if load_transfer else 0.0
+    share_r = (1.0 - params.front_load_transfer_share) if load_transfer else 0.0
+    atan = math.atan
+
     def forces(vx: float, vy: float, r: float, delta: float, dfz: float) -> _Forces:
         v = vx if vx > vmin else vmin
         alpha_f = delta - atan((vy + lf * r) / v)
@@ -87,67 +99,29 @@ _Stepper = Callable[[list[float], float, float, int], tuple[list[float], float]]
 
 
 def _make_stepper(plant: VehiclePlant, tyre: TyreModel, load_transfer: bool) -> _Stepper:
-    """The RK4 loop of :meth:`VehiclePlant._integrate` with the right-hand side inlined.
+    """The RK4 loop of :meth:`VehiclePlant._integrate` with the vehicle's right-hand side
+    inlined.
 
     The same floating-point operations in the same order as ``_integrate_reference`` (the
-    readable form: ``_rhs`` -> ``forces`` -> ``axle``, ``SteerByWire.derivatives``), so the
-    results are bit for bit the same (tests/vehicle/test_vehicle_plant.py checks it); what is
-    saved is ~10 Python calls and ~30 attribute lookups per evaluation, four evaluations per
-    1 ms step: the plant was a third of a lockstep bench run's CPU.  Real steering only (the
+    readable form: ``_rhs`` -> ``forces``, ``SteerByWire.derivatives``), sharing their tyre
+    (``_make_axle``) and actuator (``SteerByWire.rhs``) closures, so the results are bit for
+    bit the same (tests/vehicle/test_vehicle_plant.py checks it); what is saved is the
+    attribute lookups, the ``forces`` call and the per-stage lists, four evaluations per 1 ms
+    step: the plant was a third of a lockstep bench run's CPU.  Real steering only (the
     ideal-steering check model keeps the reference form).
     """
     params, sbw = plant.params, plant.sbw
-    law = StiffnessLaw.fit(params)
-    pacejka = law.kind == "pacejka89"
-    c1, c2 = law.c1, law.c2
-    mu, cc, ee = params.mu, params.mf_c, params.mf_e
+    axle, c1, c2 = _make_axle(params, tyre)
     lf, lr, vmin = params.lf, params.lr, params.v_slip_min
     fzf0, fzr0 = 0.5 * params.fz_front_axle, 0.5 * params.fz_rear_axle
     share_f = params.front_load_transfer_share if load_transfer else 0.0
     share_r = (1.0 - params.front_load_transfer_share) if load_transfer else 0.0
-    magic = tyre == "magic-formula"
     m, iz, roll_lag = params.mass, params.iz, params.roll_lag
     vx_target, kp_v, ki_v, fx_max = plant.vx_target, plant._kp_v, plant._ki_v, plant._fx_max
     lt_gain = plant._lt_gain
-    ratio = sbw.ratio
-    g = sbw.gains
-    kp, ki, kd, b = g.kp, g.ki, g.kd, g.b
-    tmax, load_per_newton = sbw.torque_max, sbw.load_per_newton
-    j, damping = params.steer_inertia, params.steer_damping
+    ratio, actuator, load_per_newton = sbw.ratio, sbw.rhs, sbw.load_per_newton
     rate_max = sbw.rate_max
     atan, sin, cos = math.atan, math.sin, math.cos
-
-    def axle(alpha: float, fz0: float, dfz: float, k_lin: float) -> float:
-        if dfz > fz0:
-            dfz = fz0
-        elif dfz < -fz0:
-            dfz = -fz0
-        total = 0.0
-        fz = fz0 + dfz
-        if fz > 0.0:
-            if pacejka:
-                u = fz / c2
-                k = 2.0 * c1 * u / (1.0 + u * u)
-            else:
-                k = k_lin * fz
-            if magic:
-                x = k / (cc * mu * fz) * alpha
-                total += mu * fz * sin(cc * atan(x - ee * (x - atan(x))))
-            else:
-                total += k * alpha
-        fz = fz0 - dfz
-        if fz > 0.0:
-            if pacejka:
-                u = fz / c2
-                k = 2.0 * c1 * u / (1.0 + u * u)
-            else:
-                k = k_lin * fz
-            if magic:
-                x = k / (cc * mu * fz) * alpha
-                total += mu * fz * sin(cc * atan(x - ee * (x - atan(x))))
-            else:
-                total += k * alpha
-        return total
 
     def rhs(
         psi: float,
@@ -176,18 +150,7 @@ def _make_stepper(plant: VehiclePlant, tyre: TyreModel, load_transfer: bool) -> 
             fx = -fx_max
             d_ei = 0.0 if err_v < 0.0 else err_v
         fy_body = fyf * cd + fyr
-        # SteerByWire.derivatives with the aligning load of fyf
-        err = ref - th
-        torque = kp * (b * ref - th) + ki * iq - kd * om
-        d_int = err
-        if torque > tmax:
-            torque = tmax
-            if err > 0.0:
-                d_int = 0.0
-        elif torque < -tmax:
-            torque = -tmax
-            if err < 0.0:
-                d_int = 0.0
+        d_th, d_om, d_iq, _ = actuator(th, om, iq, ref, load_per_newton * fyf)
         cp, sp = cos(psi), sin(psi)
         return (
             vx * cp - vy * sp,
@@ -196,9 +159,9 @@ def _make_stepper(plant: VehiclePlant, tyre: TyreModel, load_transfer: bool) -> 
             (fx - fyf * sd) / m + vy * r,
             fy_body / m - vx * r,
             (lf * fyf * cd - lr * fyr) / iz,
-            om,
-            (torque - damping * om + load_per_newton * fyf) / j,
-            d_int,
+            d_th,
+            d_om,
+            d_iq,
             d_ei,
             (lt_gain * fy_body / m - dfz) / roll_lag,
         )

@@ -28,6 +28,7 @@ integrated exactly within a step.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from hilbench.errors import ConfigError
@@ -66,6 +67,34 @@ def ramp(ref0: float, target: float, max_step: float) -> float:
     return target
 
 
+ActuatorRhs = Callable[[float, float, float, float, float], tuple[float, float, float, float]]
+
+
+def _make_actuator_rhs(params: VehicleParams, gains: SbwGains) -> ActuatorRhs:
+    """(theta, omega, integral, ref, load N m) -> (theta', omega', integral', T_m), the
+    constants bound once (the plant's RK4 loop calls it four times per 1 ms step)."""
+    kp, ki, kd, b = gains.kp, gains.ki, gains.kd, gains.b
+    tmax, j, damping = params.motor_torque_max, params.steer_inertia, params.steer_damping
+
+    def rhs(
+        theta: float, omega: float, integral: float, ref: float, load_torque: float
+    ) -> tuple[float, float, float, float]:
+        err = ref - theta
+        torque = kp * (b * ref - theta) + ki * integral - kd * omega
+        d_int = err
+        if torque > tmax:
+            torque = tmax
+            if err > 0.0:
+                d_int = 0.0
+        elif torque < -tmax:
+            torque = -tmax
+            if err < 0.0:
+                d_int = 0.0
+        return omega, (torque - damping * omega + load_torque) / j, d_int, torque
+
+    return rhs
+
+
 class SteerByWire:
     """The SBW actuator; its state is the pinion angle/rate, the PID integral and the reference.
 
@@ -84,6 +113,8 @@ class SteerByWire:
         self.load_per_newton = (
             -params.aligning_trail * params.pinion_radius / params.effective_steering_arm
         )
+        self.rhs: ActuatorRhs = _make_actuator_rhs(params, self.gains)
+        """:meth:`derivatives` as a closure over the constants (the plant's inner loop)."""
         self.theta = 0.0
         self.omega = 0.0
         self.integral = 0.0
@@ -108,22 +139,7 @@ class SteerByWire:
         self, theta: float, omega: float, integral: float, ref: float, load_torque: float
     ) -> tuple[float, float, float, float]:
         """(theta', omega', integral', T_m) for pinion reference ``ref`` and load N m."""
-        g = self.gains
-        err = ref - theta
-        torque = g.kp * (g.b * ref - theta) + g.ki * integral - g.kd * omega
-        tmax = self.torque_max
-        d_int = err
-        if torque > tmax:
-            torque = tmax
-            if err > 0.0:
-                d_int = 0.0
-        elif torque < -tmax:
-            torque = -tmax
-            if err < 0.0:
-                d_int = 0.0
-        j = self.params.steer_inertia
-        d_omega = (torque - self.params.steer_damping * omega + load_torque) / j
-        return omega, d_omega, d_int, torque
+        return self.rhs(theta, omega, integral, ref, load_torque)
 
     def aligning_torque(self, fyf: float) -> float:
         """Self-aligning load at the pinion for a front axle force ``fyf`` (N), N m."""
