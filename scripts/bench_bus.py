@@ -13,7 +13,11 @@ gateway's release error (actual minus intended release time) p50/p99 (targets: n
 p99 < 0.5 ms), ``--rt-reps`` runs (the verdict is the median run's).  Before each realtime
 run, a timer probe of the same length without the bench measures the machine's own wake-up
 lateness (the floor any node meets), a stall probe (an unpreemptable busy loop) the time the
-virtual CPU did not run at all; each reports the hypervisor's steal time.  The
+virtual CPU did not run at all; each reports the hypervisor's steal time.  Every realtime run
+also carries the bench's own stall probe (hilbench.realtime) and prints each node's costs per
+period (work: thread CPU of its step; wait; wake-up lateness; the VCU's response from sample
+to command) and the attribution of every miss; ``--rt-no-probes`` skips the standalone probes
+(a 10-minute run: ``--part realtime --seconds 600 --rt-speed-kmh 55 --rt-no-probes``).  The
 1/5/15-minute load averages are printed before and after each part: the machine may be shared.
 """
 
@@ -188,26 +192,55 @@ def stall_probe(seconds: float) -> dict[str, Any]:
     }
 
 
-def realtime(seconds: float) -> dict[str, Any]:
-    scn = load_scenario(
-        PAPER,
-        overrides={
-            "clock.mode": "realtime",
-            "duration_s": seconds,
-            "track.run_out_m": 40.0 * seconds + 100.0,
-        },
-    )
+def realtime(seconds: float, speed_kmh: float | None = None) -> dict[str, Any]:
+    """One realtime run on udp-netns (dilation 1, the stall probe beside it): deadline misses
+    attributed, the gateway's release error and every node's per-period costs."""
+    kmh = speed_kmh if speed_kmh is not None else 120.0
+    over: dict[str, object] = {
+        "clock.mode": "realtime",
+        "duration_s": seconds,
+        "speed_kmh": kmh,
+        "track.run_out_m": min(10000.0, kmh / 3.6 * seconds + 100.0),
+    }
+    scn = load_scenario(PAPER, overrides=over)
     st0 = steal_s()
     with tempfile.TemporaryDirectory() as tmp:
         r = run_bench(scn, out_dir=Path(tmp), base_dir=PAPER.parent, interface="udp-netns")
     nodes = r.metrics["bus"]["nodes"]  # type: ignore[index]
+    rt = r.metrics["realtime"]
+    assert isinstance(rt, dict)
     return {
         "seconds": seconds,
+        "speed_kmh": kmh,
         "steal_s": steal_s() - st0,
         "samples": r.metrics["samples"],
         "deadline_misses": {k: v.get("deadline_misses") for k, v in nodes.items()},
         "release_error_ms": nodes["gateway"].get("release_error_ms"),
+        "costs_ms": {k: v.get("costs_ms") for k, v in nodes.items() if v.get("costs_ms")},
+        "attribution": {k: v for k, v in rt.items() if k != "probe"},
+        "probe": rt.get("probe"),
     }
+
+
+def print_costs(res: dict[str, Any]) -> None:
+    """Per node and period: work (thread CPU of the step), wait, wake-up lateness, response."""
+    for node, costs in sorted(res["costs_ms"].items()):
+        parts = [
+            f"{name} p50 {c['p50']:.3f} p99 {c['p99']:.3f} max {c['max']:.3f}"
+            for name, c in sorted(costs.items())
+        ]
+        print(f"  {node:8s} ms per period: " + "; ".join(parts))
+    att = res["attribution"]
+    print(
+        f"  misses {att['misses']}: host stalls {att['host_stalls']}, bench overruns "
+        f"{att['bench_overruns']}, other {att['other']}, unrecorded {att['unrecorded']} -> "
+        f"{att['verdict']}"
+    )
+    for cpu, p in sorted((res["probe"] or {}).get("cpus", {}).items()):
+        print(
+            f"  probe CPU {cpu} ({p['sched']}): {p['gaps']} gaps, longest "
+            f"{p['max_gap_ms']:.1f} ms, stalled {p['stalled_ms']:.1f} ms in all"
+        )
 
 
 def main() -> None:
@@ -216,6 +249,14 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rt-reps", type=int, default=1)
+    ap.add_argument(
+        "--rt-speed-kmh",
+        type=float,
+        default=None,
+        help="realtime run's speed (default 120; a long run needs a lower one to fit the "
+        "track's run-out of at most 10 km)",
+    )
+    ap.add_argument("--rt-no-probes", action="store_true", help="skip the standalone probes")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     ok, why = netns_available()
@@ -245,6 +286,21 @@ def main() -> None:
             runs = []
             probes = []
             for _ in range(args.rt_reps):
+                if args.rt_no_probes:
+                    res = realtime(args.seconds, args.rt_speed_kmh)
+                    res["load_after"] = os.getloadavg()
+                    print(f"realtime udp-netns {args.seconds:g} s ({load()}):")
+                    print_costs(res)
+                    rel = res["release_error_ms"] or {}
+                    res["verdict"] = res["attribution"]["bench_overruns"] == 0
+                    print(
+                        f"  gateway release error p50 {rel.get('p50', float('nan')):.3f} ms p99 "
+                        f"{rel.get('p99', float('nan')):.3f} ms; bench overruns "
+                        f"{res['attribution']['bench_overruns']} (target 0): "
+                        f"{'PASS' if res['verdict'] else 'FAIL'}"
+                    )
+                    runs.append(res)
+                    continue
                 print(f"timer probe: {load()}")
                 pr = timer_probe(args.seconds)
                 probes.append(pr)
@@ -265,8 +321,9 @@ def main() -> None:
                     f"{sp['steal_s']:.2f} s"
                 )
                 print(f"realtime: {load()}")
-                res = realtime(args.seconds)
+                res = realtime(args.seconds, args.rt_speed_kmh)
                 res["load_after"] = os.getloadavg()
+                print_costs(res)
                 rel = res["release_error_ms"] or {}
                 misses = sum(int(v or 0) for v in res["deadline_misses"].values())
                 res["verdict"] = misses == 0 and rel.get("p99", 1e9) < 0.5

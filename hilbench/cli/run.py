@@ -48,7 +48,9 @@ def run(
     def announce(why: str) -> None:
         if not show:
             return
-        if why.startswith("socketcan unavailable"):
+        if why.startswith("clock."):
+            console.print(f"[green]clock:[/] {why}", highlight=False)
+        elif why.startswith("socketcan unavailable"):
             console.print(
                 f"[yellow]bus:[/] no usable {channel} here, so the bench runs on "
                 f"python-can's in-process virtual bus ({why})",
@@ -79,4 +81,23 @@ def run(
                 res.metrics, f"{scn.name} ({res.interface} {res.channel}, {scn.clock.mode})"
             )
         )
+        rt = res.metrics.get("realtime")
+        if isinstance(rt, dict):
+            console.print(realtime_line(rt), highlight=False)
         console.print(f"run directory: [bold]{out_dir}[/] (bus.log, trace.csv, metrics.json)")
+
+
+def realtime_line(rt: dict[str, object]) -> str:
+    """One line on a realtime run's deadline misses and who caused them (metrics.json)."""
+    verdict = str(rt.get("verdict"))
+    style = "green" if verdict == "clean" else "red" if verdict.startswith("bench") else "yellow"
+    probe = rt.get("probe")
+    worst = 0.0
+    if isinstance(probe, dict) and isinstance(probe.get("cpus"), dict):
+        for cpu in probe["cpus"].values():
+            if isinstance(cpu, dict):
+                worst = max(worst, float(cpu.get("max_gap_ms") or 0.0))
+    return (
+        f"[{style}]realtime: {verdict}[/] (dilation {rt.get('dilation')}; longest host "
+        f"stall the probe saw {worst:.1f} ms; metrics.json 'realtime' attributes every miss)"
+    )

@@ -28,6 +28,7 @@ its loop at the next frame or within 0.2 s, and its ``finally`` blocks still run
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import gc
 import signal
 import threading
@@ -51,20 +52,25 @@ from hilbench.bus.messages import (
     TickPhase,
 )
 from hilbench.errors import HilbenchError, NodeError
+from hilbench.metrics.sketch import QuantileSketch
+from hilbench.realtime.attribution import Miss
 from hilbench.scenario.model import Scenario
 
 __all__ = [
     "HEARTBEAT_EVERY",
+    "MISS_KEEP",
     "MISS_LOG",
     "Node",
     "NodeStats",
     "Received",
     "clock_frame",
+    "current_cpu",
     "stop_on_sigterm",
 ]
 
 HEARTBEAT_EVERY = 25  # periods between heartbeats (0.5 s at Ts = 20 ms)
 MISS_LOG = 20  # deadline misses kept with their time (the count is never capped)
+MISS_KEEP = 10_000  # misses kept whole for their attribution (more are counted, "unrecorded")
 _GC_SLACK_S = 0.004  # a manual collection only starts this far (s) before the next deadline
 
 
@@ -109,6 +115,27 @@ def clock_frame(
     if tick is not None and msg.tick != tick % (1 << 32):
         return False
     return msg.phase in phases
+
+
+def _libc_sched_getcpu() -> Callable[[], int] | None:
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).sched_getcpu
+    except (OSError, AttributeError):
+        return None
+    fn.restype = ctypes.c_int
+    fn.argtypes = []
+    return fn
+
+
+_SCHED_GETCPU = _libc_sched_getcpu()
+
+
+def current_cpu() -> int | None:
+    """The CPU this thread runs on (glibc's sched_getcpu), None where unknown."""
+    if _SCHED_GETCPU is None:
+        return None
+    cpu = _SCHED_GETCPU()
+    return cpu if cpu >= 0 else None
 
 
 @contextlib.contextmanager
@@ -169,6 +196,12 @@ class Node:
         self._gc_due = 0.0
         self.misses: list[tuple[float, float]] = []
         """The first deadline misses: (virtual time of the event s, how late ms)."""
+        self.miss_records: list[Miss] = []
+        """The first :data:`MISS_KEEP` misses whole (hilbench.realtime.attribution)."""
+        self.costs: dict[str, QuantileSketch] = {}
+        """Realtime: what each period costs this node (s): e.g. ``work`` (thread CPU time of
+        its step), ``wait`` (wall time waiting for the next event), ``late`` (wake-up after
+        the event's time)."""
         if self.interest is not None:
             ids = sorted({self.codec.frame_id(n) for n in self.interest})
             bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
@@ -278,12 +311,60 @@ class Node:
         self.gc_max_s = max(self.gc_max_s, time.perf_counter() - t)
         self._gc_due = time.monotonic() + self.gc_every_s
 
-    def missed(self, t_s: float, late_s: float) -> None:
-        """Count a deadline miss of the event at virtual time ``t_s``, ``late_s`` wall seconds
-        late; the first :data:`MISS_LOG` are kept in ``misses`` as (t_s, late_ms)."""
+    def missed(
+        self,
+        t_s: float,
+        *,
+        deadline: float,
+        seen: float,
+        budget_s: float,
+        work_cpu_s: float,
+        step: str,
+        tol_s: float = 0.0,
+    ) -> None:
+        """Count a deadline miss of the event at virtual time ``t_s``: due at wall time
+        ``deadline``, seen late at ``seen`` (``time.time()`` s), after a step named ``step``
+        that the design gives ``budget_s`` wall seconds and that used ``work_cpu_s`` of thread
+        CPU time.  The first :data:`MISS_LOG` are kept in ``misses`` as (t_s, late_ms), the
+        first :data:`MISS_KEEP` whole in ``miss_records`` for their attribution."""
         self.stats.deadline_misses += 1
+        late_s = seen - deadline
         if len(self.misses) < MISS_LOG:
             self.misses.append((round(t_s, 6), round(late_s * 1e3, 3)))
+        if len(self.miss_records) < MISS_KEEP:
+            self.miss_records.append(
+                Miss(
+                    node=self.node_id.name.lower(),
+                    t_s=t_s,
+                    deadline=deadline,
+                    seen=seen,
+                    budget_s=budget_s,
+                    work_cpu_s=work_cpu_s,
+                    step=step,
+                    tol_s=tol_s,
+                    cpu=current_cpu(),
+                )
+            )
+
+    def cost(self, name: str, seconds: float) -> None:
+        """Add one period's ``seconds`` to the cost sketch ``name`` (:attr:`costs`)."""
+        sketch = self.costs.get(name)
+        if sketch is None:
+            sketch = self.costs[name] = QuantileSketch(1e-2, max_bins=2048)
+        sketch.add(max(seconds, 0.0))
+
+    def costs_ms(self) -> dict[str, dict[str, float]]:
+        """p50, p99 and max of every cost sketch, ms (node-ROLE.json ``costs_ms``)."""
+        return {
+            name: {
+                "p50": 1e3 * (sk.quantile(0.5) or 0.0),
+                "p99": 1e3 * (sk.quantile(0.99) or 0.0),
+                "max": 1e3 * (sk.max or 0.0),
+                "n": sk.count,
+            }
+            for name, sk in sorted(self.costs.items())
+            if sk.count
+        }
 
     def heartbeat(self, state: NodeState | None = None) -> None:
         if state is not None:

@@ -15,13 +15,15 @@ from typing import Any
 
 from hilbench.bus.codec import Codec
 from hilbench.metrics import write_metrics_json
+from hilbench.realtime.attribution import Miss, attribute
+from hilbench.realtime.probe import ProbeReport
 from hilbench.replay.decode import LogDecoder, read_vcu_csv
 from hilbench.scenario import Scenario
 from hilbench.sim.record import ControllerInfo, RunRecorder, faults_block
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 
-__all__ = ["decode_run", "finalize_run"]
+__all__ = ["decode_run", "finalize_run", "realtime_section"]
 
 
 def _infos(path: Path) -> Iterator[tuple[int, ControllerInfo]]:
@@ -96,6 +98,8 @@ def finalize_run(
     include_timing: bool = True,
     codec: Codec | None = None,
     failure: str | None = None,
+    probe: ProbeReport | None = None,
+    calibration: dict[str, object] | None = None,
 ) -> dict[str, object]:
     """Decode ``out_dir/bus.log`` into trace.csv and metrics.json; return the metrics.
 
@@ -121,11 +125,39 @@ def finalize_run(
     nodes = {}
     for role, s in sorted(node_stats.items()):
         keep = dict(s)
+        keep.pop("miss_records", None)  # attributed below; kept whole in node-ROLE.json
         if not include_timing:
+            keep.pop("costs_ms", None)
             keep.pop("release_error_ms", None)
             keep.pop("run_wall_s", None)
         nodes[role] = keep
     bus["nodes"] = nodes
     result["deadline_misses"] = sum(int(s.get("deadline_misses", 0)) for s in nodes.values())
+    if scn.clock.mode == "realtime":
+        result["realtime"] = realtime_section(node_stats, probe, calibration, scn)
     write_metrics_json(out_dir / "metrics.json", result)
     return result
+
+
+def realtime_section(
+    node_stats: dict[str, dict[str, Any]],
+    probe: ProbeReport | None,
+    calibration: dict[str, object] | None,
+    scn: Scenario,
+) -> dict[str, object]:
+    """metrics.json ``realtime``: every deadline miss attributed (hilbench.realtime), the
+    verdict, the probe's figures and, for ``dilation: auto``, what the calibration chose."""
+    misses = [
+        Miss(**{**rec, "node": role})
+        for role, s in sorted(node_stats.items())
+        for rec in s.get("miss_records", ())
+    ]
+    counted = {role: int(s.get("deadline_misses", 0)) for role, s in node_stats.items()}
+    ok = probe is not None and probe.ok
+    gaps = [] if probe is None else probe.gaps
+    att = attribute(misses, gaps, counted=counted, probe_ok=ok)
+    out: dict[str, object] = {"dilation": scn.clock.factor, **att.as_dict()}
+    out["probe"] = probe.summary() if probe is not None else {"ok": False, "problem": "off"}
+    if calibration is not None:
+        out["calibration"] = calibration
+    return out

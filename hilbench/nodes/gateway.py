@@ -138,7 +138,7 @@ class GatewayNode(Node):
 
         self.wait_for(started, self.handle, "START from the plant")
         t0 = time.time()
-        dil = self.scn.clock.dilation
+        dil = self.scn.clock.factor
         self.state = NodeState.RUNNING
         last_hb = t0
         last_cmd = time.monotonic()

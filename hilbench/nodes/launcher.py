@@ -20,11 +20,14 @@ trace, controller): bad input leaves nothing behind.  Failures during a run (doc
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import itertools
 import os
+import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +54,7 @@ from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.procs import describe_exit, process_state, run_processes
 from hilbench.nodes.recorder import Recorder
 from hilbench.nodes.vcu import VcuNode
+from hilbench.realtime.probe import StallProbe
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.sim.runner import build_bench, build_codec
 
@@ -129,6 +133,10 @@ def node_stats(node: Node) -> dict[str, Any]:
         "deadline_misses": s.deadline_misses,
         "sent_by_name": s.by_name,
     }
+    if node.miss_records:
+        out["miss_records"] = [dataclasses.asdict(m) for m in node.miss_records]
+    if node.costs:
+        out["costs_ms"] = node.costs_ms()
     if isinstance(node, VcuNode):
         out["state_holds"] = node.state_holds
         out["command_fallbacks"] = node.command_fallbacks
@@ -192,9 +200,14 @@ def run_bench(
     t_start = time.monotonic()
     iface = resolve_interface(interface, channel, announce)
     codec = _preflight(scn, iface, channel, base_dir)
+    calibration: dict[str, object] | None = None
+    if scn.clock.mode == "realtime" and scn.clock.dilation == "auto":
+        scn, calibration = _resolve_auto_dilation(scn, base_dir, announce)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
     outcome = Outcome()
+    probe = _probe_for(scn, out_dir)
+    sidecar = _with_probe(probe, sidecar)
     if iface == "virtual":
         chan = f"hilbench-{os.getpid()}-{next(_RUN_IDS)}"
         stats = _run_threads(
@@ -223,6 +236,8 @@ def run_bench(
             include_timing=include_timing,
             codec=codec,
             failure=failure,
+            probe=None if probe is None else probe.report,
+            calibration=calibration,
         )
     else:
         metrics = {}
@@ -238,6 +253,43 @@ def run_bench(
         node_stats=stats,
         wall_s=time.monotonic() - t_start,
     )
+
+
+# -- realtime: the stall probe and the automatic dilation ----------------------------------
+def _resolve_auto_dilation(
+    scn: Scenario, base_dir: Path | None, announce: Callable[[str], None] | None
+) -> tuple[Scenario, dict[str, object]]:
+    """``clock.dilation: auto`` -> the calibrated number (hilbench.realtime.dilation)."""
+    from hilbench.realtime.dilation import calibrate
+
+    with tempfile.TemporaryDirectory(prefix="hilbench-calibrate-") as tmp:
+        cal = calibrate(scn, base_dir=base_dir, probe_dir=Path(tmp))
+    if announce is not None:
+        announce(cal.describe(scn.ts_s))
+    clock = scn.clock.model_copy(update={"dilation": cal.dilation})
+    return scn.model_copy(update={"clock": clock}), cal.as_dict()
+
+
+def _probe_for(scn: Scenario, out_dir: Path) -> StallProbe | None:
+    """The stall probe of a realtime run (``clock.probe``): it wakes every ms of wall time
+    per unit of dilation (at most 5 ms) and calls a wake-up half a period late a gap."""
+    if scn.clock.mode != "realtime" or not scn.clock.probe:
+        return None
+    period = 0.001 * min(scn.clock.factor, 5.0)
+    return StallProbe(out_dir, period_s=period, threshold_s=period / 2)
+
+
+def _with_probe(probe: StallProbe | None, sidecar: Sidecar | None) -> Sidecar | None:
+    """``sidecar`` with the probe running around it (the probe starts first, ends last)."""
+    if probe is None:
+        return sidecar
+
+    @contextlib.contextmanager
+    def both(ctx: BenchContext) -> Iterator[None]:
+        with probe.running(), sidecar(ctx) if sidecar is not None else contextlib.nullcontext():
+            yield
+
+    return both
 
 
 # -- threads (virtual) ---------------------------------------------------------------------

@@ -170,7 +170,7 @@ class PlantNode(Node):
 
     def run_realtime(self) -> None:
         ts = self.scn.ts_s
-        dil = self.scn.clock.dilation
+        dil = self.scn.clock.factor
         clock = self.core.clock
         self.ready()
         if not self.go.wait(self.timeout_s):
@@ -183,27 +183,49 @@ class PlantNode(Node):
         j = clock.index_at_or_after(0.0)
         tol = 0.1 * min(ts, self.scn.sbw_cycle_s) * dil  # a deadline is missed 10 % late
         last_hb = t0
+        prev_event, step = 0.0, "start"
+        cpu_wake = time.thread_time()
         try:
             while not self._done(k) and not self.stop_event.is_set():
                 t_sample, t_cycle = k * ts, clock.start(j)
                 event = min(t_sample, t_cycle)
                 wall = t0 + event * dil
+                work = time.thread_time() - cpu_wake  # the last step's own work, before waiting
+                w0 = time.time()
                 self.wait_until(wall, self.handle)
-                if (late := time.time() - wall) > tol:
-                    self.missed(event, late)
+                seen = time.time()
+                self.cost("work", work)
+                self.cost("wait", seen - w0)
+                self.cost("late", seen - wall)
+                if seen - wall > tol:
+                    self.missed(
+                        event,
+                        deadline=wall,
+                        seen=seen,
+                        budget_s=(event - prev_event) * dil,
+                        work_cpu_s=work,
+                        step=step,
+                        tol_s=tol,
+                    )
+                cpu_wake = time.thread_time()
                 self.core.integrate_to(event)
+                step = f"integrate to {event:.6g} s"
                 if event == t_sample:
                     self._publish_state(k)
+                    step += " + publish state"
                     k += 1
                     self.periods = k
                     if self.progress is not None:
                         self.progress(k, self.n_max, self.core.state)
                 if event == t_cycle:
                     self._report([self.core.latch_now()])
+                    step += " + latch"
                     j += 1
                 if time.time() - last_hb > 0.5:
                     last_hb = time.time()
                     self.heartbeat()
+                    step += " + heartbeat"
+                prev_event = event
             if not self.stop_event.is_set():
                 # the run ends with its last period: the command on the last state is due by
                 # the next sample, so STOP (and the nodes' exit) comes no earlier than that

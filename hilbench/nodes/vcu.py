@@ -186,7 +186,7 @@ class VcuNode(Node):
 
         self.wait_for(started, self.handle, "START from the plant")
         t0 = time.time()
-        dil, ts = self.scn.clock.dilation, self.scn.ts_s
+        dil, ts = self.scn.clock.factor, self.scn.ts_s
         self.state = NodeState.RUNNING
         k = 0
         last_hb = t0
@@ -206,9 +206,22 @@ class VcuNode(Node):
             if self._new_state and self.latest is not None:
                 self._new_state = False
                 deadline = time.monotonic() + self.timeout_s
+                cpu0 = time.thread_time()
                 self._compute(k, self.latest, now_s=now)
-                if (late := (time.time() - t0) / dil - (self.latest.t + ts)) > 0:
-                    self.missed(self.latest.t, late * dil)
+                work = time.thread_time() - cpu0
+                due_wall = t0 + (self.latest.t + ts) * dil
+                seen = time.time()
+                self.cost("work", work)
+                self.cost("response", seen - (t0 + self.latest.t * dil))
+                if seen > due_wall:
+                    self.missed(
+                        self.latest.t,
+                        deadline=due_wall,
+                        seen=seen,
+                        budget_s=ts * dil,
+                        work_cpu_s=work,
+                        step="controller step",
+                    )
                 due = self.latest.t + 2.0 * ts
                 k += 1
                 if self.gc_every_s and time.monotonic() >= self._gc_due:

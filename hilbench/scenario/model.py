@@ -353,7 +353,24 @@ class ClockConfig(_Frozen):
     """``lockstep``: virtual time, deterministic; ``realtime``: wall clock x dilation."""
 
     mode: Literal["lockstep", "realtime"] = "lockstep"
-    dilation: Annotated[float, Field(ge=1, le=1000)] = 1.0
+    dilation: Annotated[float, Field(ge=1, le=1000)] | Literal["auto"] = Field(
+        default=1.0,
+        description="wall seconds per simulated second (realtime); auto: the launcher measures "
+        "the host before the run and picks the smallest factor that leaves every node's step "
+        "within its budget, and writes it into the run's scenario.yaml",
+    )
+    probe: bool = Field(
+        default=True,
+        description="realtime: run the stall probe beside the nodes and attribute every "
+        "deadline miss (host stall, bench overrun, other) in metrics.json",
+    )
+
+    @property
+    def factor(self) -> float:
+        """The numeric dilation (a run resolves ``auto`` before its nodes start)."""
+        if isinstance(self.dilation, str):
+            raise ValueError("clock.dilation: 'auto' must be resolved before the nodes start")
+        return float(self.dilation)
 
 
 class Scenario(_Frozen):

@@ -136,7 +136,18 @@ def _split(annotation: Any) -> tuple[Any, bool, list[object]]:
     if origin in (Union, types.UnionType):
         args = [a for a in typing.get_args(annotation) if a is not type(None)]
         nullable = len(args) < len(typing.get_args(annotation))
-        annotation = args[0] if len(args) == 1 else annotation
+        if len(args) == 1:
+            annotation = args[0]
+        else:  # e.g. a bounded float or the literal `auto`: the bounds are the float's
+            parts = []
+            for arg in args:
+                base = arg
+                if typing.get_origin(arg) is typing.Annotated:
+                    base, *extra = typing.get_args(arg)
+                    for item in extra:
+                        meta.extend(item.metadata if isinstance(item, FieldInfo) else [item])
+                parts.append(base)
+            return Union[tuple(parts)], nullable, meta  # noqa: UP007
     if typing.get_origin(annotation) is typing.Annotated:
         annotation, *extra = typing.get_args(annotation)
         for item in extra:
@@ -145,7 +156,9 @@ def _split(annotation: Any) -> tuple[Any, bool, list[object]]:
 
 
 def _type_text(tp: Any, nullable: bool, blocks: dict[type[BaseModel], str]) -> str:
-    if typing.get_origin(tp) is Literal:
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        text = " or ".join(_type_text(a, False, blocks) for a in typing.get_args(tp))
+    elif typing.get_origin(tp) is Literal:
         text = "one of " + ", ".join(f"`{v}`" for v in typing.get_args(tp))
     elif _is_model(tp):
         text = f"block [{tp.__name__}](#{_anchor(blocks.get(tp, ''))})"

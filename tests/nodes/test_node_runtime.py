@@ -153,9 +153,20 @@ def test_missed_counts_every_miss_and_keeps_the_first(
 ) -> None:
     node = Node(load_scenario(PAPER), pair[1])
     for k in range(MISS_LOG + 5):
-        node.missed(0.02 * k, 0.003)
+        node.missed(
+            0.02 * k,
+            deadline=100.0 + 0.02 * k,
+            seen=100.003 + 0.02 * k,
+            budget_s=0.02,
+            work_cpu_s=0.001,
+            step="controller step",
+        )
     assert node.stats.deadline_misses == MISS_LOG + 5
     assert len(node.misses) == MISS_LOG and node.misses[1] == (0.02, 3.0)
+    assert len(node.miss_records) == MISS_LOG + 5
+    rec = node.miss_records[1]
+    assert rec.node == "vcu" and rec.step == "controller step"
+    assert rec.late_s == pytest.approx(0.003) and rec.budget_s == 0.02
 
 
 def test_pin_lockstep_shares_one_cpu_and_leaves_the_recorder(
