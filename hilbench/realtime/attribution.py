@@ -17,7 +17,9 @@ CPU that ran the plant delays the VCU too, and a node can be moved to another CP
 one it was queued on is stalled (measured: after a 100 ms stall half the catch-up misses were
 seen on the other CPU).  Otherwise it is a **bench overrun** when the node's own step used more CPU
 than ``OVERRUN_FRACTION`` of its budget (the bench could not keep up with itself: the step is
-named), and **other** when neither holds (another task had the CPU, a frame came late, ...).
+named; stall time inside the window is taken off its CPU time first, since a stalled
+virtual CPU's clock runs on and the guest counts the stall as the thread's CPU time), and
+**other** when neither holds (another task had the CPU, a frame came late, ...).
 """
 
 from __future__ import annotations
@@ -104,7 +106,9 @@ def classify(miss: Miss, gaps: Sequence[Gap], *, own_cpu_only: bool = False) -> 
     stall = stalled_s(gaps, miss.deadline - miss.budget_s, miss.seen, cpu)
     if miss.late_s - stall <= miss.tol_s:
         return HOST
-    if miss.work_cpu_s > OVERRUN_FRACTION * miss.budget_s:
+    # a stalled vCPU's clock runs on, so a stall inside the step inflates its thread CPU time
+    # as the guest measures it: the step's own work is what is left without the stalls
+    if miss.work_cpu_s - stall > OVERRUN_FRACTION * miss.budget_s:
         return OVERRUN
     return OTHER
 

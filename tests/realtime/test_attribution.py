@@ -92,6 +92,10 @@ def test_own_work_beyond_the_budget_is_a_bench_overrun() -> None:
     assert classify(miss(late=0.015, work=0.5 * 0.02), []) == "other"
     # a host stall explaining the lateness wins over a heavy step
     assert classify(over, [Gap(0, T0 + 1.0, T0 + 1.016)]) == "host-stall"
+    # a stall inside the step inflates its measured CPU time: what is left is its own work
+    inflated = miss(late=0.015, work=0.019, tol=0.0)
+    assert classify(inflated, [Gap(0, T0 + 0.985, T0 + 0.995)]) == "other"
+    assert classify(inflated, [Gap(0, T0 + 0.985, T0 + 0.986)]) == "bench-overrun"
 
 
 def test_verdicts_and_counts() -> None:
