@@ -34,6 +34,7 @@ __all__ = [
     "Miss",
     "attribute",
     "classify",
+    "run_starts",
     "stalled_s",
 ]
 
@@ -98,12 +99,21 @@ def stalled_s(gaps: Sequence[Gap], start: float, end: float, cpu: int | None = N
     return total
 
 
-def classify(miss: Miss, gaps: Sequence[Gap], *, own_cpu_only: bool = False) -> str:
+def classify(
+    miss: Miss,
+    gaps: Sequence[Gap],
+    *,
+    own_cpu_only: bool = False,
+    since: float | None = None,
+) -> str:
     """``host-stall``, ``bench-overrun`` or ``other`` (module docstring).  ``own_cpu_only``:
     count only the stalls of the CPU the node was seen on (a node pinned to its CPU with no
-    pipeline partner, e.g. a probe test); by default every CPU's stalls count."""
+    pipeline partner, e.g. a probe test); by default every CPU's stalls count.  ``since``:
+    where the miss window starts when the miss is one of a run of consecutive misses (the
+    window of the run's first; :func:`attribute` finds the runs)."""
     cpu = miss.cpu if own_cpu_only else None
-    stall = stalled_s(gaps, miss.deadline - miss.budget_s, miss.seen, cpu)
+    start = miss.deadline - miss.budget_s if since is None else min(since, miss.deadline)
+    stall = stalled_s(gaps, start, miss.seen, cpu)
     if miss.late_s - stall <= miss.tol_s:
         return HOST
     # a stalled vCPU's clock runs on, so a stall inside the step inflates its thread CPU time
@@ -152,6 +162,26 @@ class Attribution:
         }
 
 
+def run_starts(misses: Sequence[Miss]) -> list[float]:
+    """For each miss, where its window starts: ``deadline - budget``, or, when the node's
+    previous event was a miss too (its deadline one budget earlier), the start of that
+    previous miss's window.  After a stall a node works off its backlog over several events,
+    each late by what the stall left: the whole run of misses shares the cause of its first.
+    """
+    starts = [0.0] * len(misses)
+    last: dict[str, tuple[float, float]] = {}  # node -> (deadline, window start) of its last
+    order = sorted(range(len(misses)), key=lambda i: (misses[i].node, misses[i].deadline))
+    for i in order:
+        m = misses[i]
+        own = m.deadline - m.budget_s
+        prev = last.get(m.node)
+        slack = 1e-3 * max(m.budget_s, 1e-6)
+        chained = prev is not None and prev[0] >= own - slack
+        starts[i] = prev[1] if chained and prev is not None else own
+        last[m.node] = (m.deadline, starts[i])
+    return starts
+
+
 def attribute(
     misses: Sequence[Miss],
     gaps: Sequence[Gap],
@@ -165,8 +195,9 @@ def attribute(
     by_node: dict[str, dict[str, int]] = {}
     steps: dict[str, int] = {}
     totals = {HOST: 0, OVERRUN: 0, OTHER: 0}
-    for m in misses:
-        kind = classify(m, gaps if probe_ok else ())
+    starts = run_starts(misses)
+    for m, since in zip(misses, starts, strict=True):
+        kind = classify(m, gaps if probe_ok else (), since=since)
         if not probe_ok and kind == HOST:
             kind = OTHER
         totals[kind] += 1

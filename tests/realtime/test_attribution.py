@@ -10,6 +10,7 @@ from hilbench.realtime.attribution import (
     Miss,
     attribute,
     classify,
+    run_starts,
     stalled_s,
 )
 from hilbench.realtime.dilation import LADDER, SAFETY, choose_dilation
@@ -95,7 +96,7 @@ def test_own_work_beyond_the_budget_is_a_bench_overrun() -> None:
     # a stall inside the step inflates its measured CPU time: what is left is its own work
     inflated = miss(late=0.015, work=0.019, tol=0.0)
     assert classify(inflated, [Gap(0, T0 + 0.985, T0 + 0.995)]) == "other"
-    assert classify(inflated, [Gap(0, T0 + 0.985, T0 + 0.986)]) == "bench-overrun"
+    assert classify(inflated, [Gap(0, T0 + 0.985, T0 + 0.9855)]) == "bench-overrun"
 
 
 def test_verdicts_and_counts() -> None:
@@ -139,3 +140,23 @@ def test_auto_dilation_is_the_smallest_ladder_step_that_fits(
     assert SAFETY * step_ms <= OVERRUN_FRACTION * ts_ms * d + 1e-9
     smaller = [x for x in LADDER if x < d]
     assert all(SAFETY * step_ms > OVERRUN_FRACTION * ts_ms * x for x in smaller)
+
+
+def test_a_slow_catch_up_after_a_stall_shares_the_stalls_cause() -> None:
+    # a 100 ms stall, then the node gains only 5 ms a period: misses for 20 periods, most of
+    # them with no stall inside their own one-period window
+    stall = [Gap(0, T0 + 0.9995, T0 + 1.0995)]
+    late = [miss(late=0.1 - 0.005 * i, at=1.0 + 0.02 * i) for i in range(19)]
+    alone = [classify(m, stall) for m in late]
+    assert alone.count("other") > 10  # judged one by one, the tail looks unexplained
+    starts = run_starts(late)
+    assert starts == [late[0].deadline - late[0].budget_s] * len(late)
+    assert attribute(late, stall).host_stalls == len(late)
+
+
+def test_a_run_of_misses_breaks_where_an_event_was_on_time() -> None:
+    a = miss(late=0.03, at=1.0)
+    b = miss(late=0.03, at=1.04)  # the event at 1.02 was on time: a new run
+    assert run_starts([b, a]) == [b.deadline - b.budget_s, a.deadline - a.budget_s]
+    other_node = miss(late=0.03, at=1.02, node="vcu")
+    assert run_starts([a, other_node])[1] == other_node.deadline - other_node.budget_s
