@@ -205,7 +205,13 @@ def realtime(seconds: float, speed_kmh: float | None = None) -> dict[str, Any]:
     scn = load_scenario(PAPER, overrides=over)
     st0 = steal_s()
     with tempfile.TemporaryDirectory() as tmp:
-        r = run_bench(scn, out_dir=Path(tmp), base_dir=PAPER.parent, interface="udp-netns")
+        r = run_bench(
+            scn,
+            out_dir=Path(tmp),
+            base_dir=PAPER.parent,
+            interface="udp-netns",
+            ready_timeout_s=600.0,  # a loaded host starts the nodes slowly
+        )
     nodes = r.metrics["bus"]["nodes"]  # type: ignore[index]
     rt = r.metrics["realtime"]
     assert isinstance(rt, dict)
