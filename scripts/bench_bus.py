@@ -15,9 +15,9 @@ run, a timer probe of the same length without the bench measures the machine's o
 lateness (the floor any node meets), a stall probe (an unpreemptable busy loop) the time the
 virtual CPU did not run at all; each reports the hypervisor's steal time.  Every realtime run
 also carries the bench's own stall probe (hilbench.realtime) and prints each node's costs per
-period (work: thread CPU of its step; wait; wake-up lateness; the VCU's response from sample
-to command) and the attribution of every miss; ``--rt-no-probes`` skips the standalone probes
-(a 10-minute run: ``--part realtime --seconds 600 --rt-speed-kmh 55 --rt-no-probes``).  The
+period (work: thread CPU of its step; wait; wake-up lateness; the VCU's step wall time) and
+the attribution of every miss; ``--rt-no-probes`` skips the standalone probes (a 10-minute
+run: ``--part realtime --seconds 600 --rt-speed-kmh 55 --rt-no-probes``).  The
 1/5/15-minute load averages are printed before and after each part: the machine may be shared.
 """
 
@@ -229,7 +229,7 @@ def realtime(seconds: float, speed_kmh: float | None = None) -> dict[str, Any]:
 
 
 def print_costs(res: dict[str, Any]) -> None:
-    """Per node and period: work (thread CPU of the step), wait, wake-up lateness, response."""
+    """Per node and period: work (thread CPU of the step), wait, wake-up lateness, step wall."""
     for node, costs in sorted(res["costs_ms"].items()):
         parts = [
             f"{name} p50 {c['p50']:.3f} p99 {c['p99']:.3f} max {c['max']:.3f}"

@@ -206,13 +206,13 @@ class VcuNode(Node):
             if self._new_state and self.latest is not None:
                 self._new_state = False
                 deadline = time.monotonic() + self.timeout_s
-                cpu0 = time.thread_time()
+                cpu0, wall0 = time.thread_time(), time.time()
                 self._compute(k, self.latest, now_s=now)
                 work = time.thread_time() - cpu0
                 due_wall = t0 + (self.latest.t + ts) * dil
                 seen = time.time()
                 self.cost("work", work)
-                self.cost("response", seen - (t0 + self.latest.t * dil))
+                self.cost("step_wall", seen - wall0)
                 if seen > due_wall:
                     self.missed(
                         self.latest.t,
