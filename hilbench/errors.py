@@ -9,6 +9,7 @@ __all__ = [
     "BusError",
     "ConfigError",
     "HilbenchError",
+    "InputError",
     "NodeError",
     "ScenarioError",
     "SolverError",
@@ -21,6 +22,14 @@ class HilbenchError(Exception):
 
 class ConfigError(HilbenchError):
     """A parameter or combination of parameters is invalid."""
+
+
+class InputError(ConfigError):
+    """A file or value the user gave is unusable: a log, a trace, a DBC, a checkpoint, a
+    results file, an output path, or an input beyond one of the bounds of ``hilbench.limits``.
+
+    User's fault, like every ConfigError: the CLI prints the one line and exits 2.
+    """
 
 
 class ScenarioError(ConfigError):

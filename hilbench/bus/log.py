@@ -15,8 +15,10 @@ deterministic.  Otherwise the frame's own ``timestamp`` is written.
 
 from __future__ import annotations
 
+import re
 import threading
 from collections.abc import Callable, Iterator
+from io import TextIOWrapper
 from pathlib import Path
 from types import TracebackType
 from typing import TextIO
@@ -24,9 +26,16 @@ from typing import TextIO
 import can
 from can.io.canutils import CanutilsLogReader
 
-from hilbench.errors import BusError
+from hilbench.errors import BusError, InputError
+from hilbench.limits import LOG_MB, open_input
 
-__all__ = ["VIRTUAL_EPOCH_S", "CandumpLogWriter", "format_candump_line", "read_candump_log"]
+__all__ = [
+    "VIRTUAL_EPOCH_S",
+    "CandumpLogWriter",
+    "check_candump_line",
+    "format_candump_line",
+    "read_candump_log",
+]
 
 #: Base epoch of virtual log stamps: 2023-11-14T22:13:20Z (absolute, so tools treat the stamps
 #: as wall-clock ones; a fixed value, so logs are reproducible).
@@ -144,6 +153,86 @@ class CandumpLogWriter(can.Listener):
         self.stop()
 
 
+_LINE = re.compile(r"\((\d{1,12})\.(\d{1,9})\) (\S{1,64}) ([0-9A-Fa-f]+)(##?)(\S*)")
+_HEX = re.compile(r"[0-9A-Fa-f]*")
+_FD_LENGTHS = frozenset((*range(9), 12, 16, 20, 24, 32, 48, 64))
+_ID_FLAGS = 0xE0000000  # EFF/RTR/ERR flag bits of a kernel CAN ID; candump prints ERR only
+
+
+def check_candump_line(line: str) -> str | None:
+    """Why ``line`` (without its newline) is not a ``candump -L`` frame, or None when it is.
+
+    Stricter than python-can's reader, which accepts odd-length hex, 12-byte classic frames,
+    13-byte FD frames and IDs beyond 11/29 bits without a word.
+    """
+    m = _LINE.fullmatch(line)
+    if m is None:
+        return "expected '(SECONDS.MICROSECONDS) INTERFACE ID#DATA'"
+    ident, sep, body = m.group(4), m.group(5), m.group(6)
+    value = int(ident, 16)
+    if len(ident) == 3:
+        if value > 0x7FF:
+            return f"ID {ident} is outside 11 bits (standard IDs are 000..7FF)"
+    elif len(ident) == 8:
+        if value & _ID_FLAGS & ~_CAN_ERR_FLAG:
+            return f"ID {ident} is outside 29 bits"
+    else:
+        return f"expected a 3-digit (11-bit) or 8-digit (29-bit) hex ID, got {ident!r}"
+    if sep == "##":
+        if not body or _HEX.fullmatch(body[0]) is None:
+            return "expected a CAN FD flags digit after '##'"
+        data = body[1:]
+        what = "CAN FD"
+    else:
+        if body[:1] in ("R", "r"):
+            rest = body[1:]
+            if rest and (len(rest) != 1 or rest not in "012345678"):
+                return f"expected R or R0..R8 for a remote frame, got {body!r}"
+            return None
+        data, _, dlc = body.partition("_")
+        if dlc and (len(dlc) != 1 or _HEX.fullmatch(dlc) is None or len(data) != 16):
+            return f"expected an 8-byte frame before a _DLC suffix, got {body!r}"
+        what = "classic CAN"
+    if _HEX.fullmatch(data) is None:
+        return f"expected hex data, got {data!r}"
+    if len(data) % 2:
+        return f"expected whole bytes, got an odd number ({len(data)}) of hex digits"
+    n = len(data) // 2
+    if what == "classic CAN" and n > 8:
+        return f"expected at most 8 data bytes in a classic CAN frame, got {n}"
+    if what == "CAN FD" and n not in _FD_LENGTHS:
+        return f"expected a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64), got {n} bytes"
+    return None
+
+
+class _CheckedLines:
+    """The lines of a candump log, each checked (:func:`check_candump_line`): a malformed line
+    is an InputError naming the file and the line number.  Blank lines are skipped."""
+
+    def __init__(self, lines: Iterator[str] | TextIO, path: str) -> None:
+        self._lines = lines
+        self._path = path
+
+    def read(self, size: int = -1) -> str:  # pragma: no cover - python-can only iterates
+        raise OSError("line access only")
+
+    def __iter__(self) -> Iterator[str]:
+        for n, line in enumerate(self._lines, start=1):
+            text = line.rstrip("\r\n")
+            if not text.strip():
+                continue
+            why = check_candump_line(text)
+            if why is not None:
+                shown = text if len(text) <= 60 else text[:57] + "..."
+                raise InputError(f"{self._path}: line {n}: {why}, got {shown!r}")
+            yield line
+
+    def close(self) -> None:
+        close = getattr(self._lines, "close", None)
+        if close is not None:
+            close()
+
+
 class _CompleteLines:
     """A text file seen line by line, without a last line that lacks its newline."""
 
@@ -177,17 +266,10 @@ def read_candump_log(
     line without its newline (a writer killed mid-line) is skipped and passed to
     ``on_truncated`` instead of failing the read.
     """
-    if not skip_truncated:
-        try:
-            reader = CanutilsLogReader(str(path))
-        except OSError as exc:
-            raise BusError(f"cannot read candump log {path}: {exc}") from exc
-        with reader:
-            yield from reader
-        return
-    try:
-        fh = Path(path).open(encoding="ascii", errors="replace", newline="\n")  # noqa: SIM115
-    except OSError as exc:
-        raise BusError(f"cannot read candump log {path}: {exc}") from exc
-    with CanutilsLogReader(_CompleteLines(fh, on_truncated)) as lines:  # type: ignore[arg-type]
+    raw = open_input(Path(path), "candump log", LOG_MB)
+    fh = TextIOWrapper(raw, encoding="ascii", errors="replace", newline="\n")
+    source: Iterator[str] | TextIO = (
+        iter(_CompleteLines(fh, on_truncated)) if skip_truncated else fh
+    )
+    with CanutilsLogReader(_CheckedLines(source, str(path))) as lines:  # type: ignore[arg-type]
         yield from lines

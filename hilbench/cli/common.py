@@ -30,6 +30,7 @@ __all__ = [
     "DEFAULT_DBC",
     "NODE_ROLES",
     "ExportTarget",
+    "ForceOpt",
     "JsonOpt",
     "LightGroup",
     "OutOpt",
@@ -39,6 +40,7 @@ __all__ = [
     "console",
     "err_console",
     "guarded",
+    "one_line",
 ]
 
 console = Console()
@@ -98,23 +100,63 @@ OutOpt = Annotated[
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Override the scenario's seed.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print metrics.json to stdout instead.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress or tables.")]
+ForceOpt = Annotated[
+    bool,
+    typer.Option("--force", help="Replace the output directory when it holds an earlier run."),
+]
+
+
+#: Exit codes of every command (docs/faults.md, "Exit codes").
+EXIT_INPUT = 2
+"""Anything the user gave is wrong: an argument, a scenario, a log, a DBC, a trace, a
+checkpoint, an output path, an input beyond a bound (ConfigError and its children)."""
+EXIT_ENVIRONMENT = 1
+"""The environment failed: no CAN in the kernel, a node died, a full disk (any other
+HilbenchError, or an OSError nobody turned into one)."""
+EXIT_INTERRUPTED = 130
+"""Ctrl-C."""
+
+
+def one_line(exc: BaseException) -> str:
+    """The exception's message on one line (newlines and runs of spaces collapsed)."""
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def _os_message(exc: OSError) -> str:
+    what = exc.strerror or one_line(exc)
+    name = exc.filename if exc.filename is not None else None
+    return f"{name}: {what}" if name is not None else what
 
 
 def guarded(fn: Callable[P, R]) -> Callable[P, R]:
-    """Turn hilbench errors into one clear line on stderr and an exit code (2: bad input)."""
+    """The one error edge of every command: one line on stderr and the exit code of the rule
+    (2 user's fault, 1 environment, 130 Ctrl-C); never a traceback for these."""
 
     @wraps(fn)
     def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
         try:
             return fn(*args, **kwargs)
         except ConfigError as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(2) from None
+            _say(one_line(exc))
+            raise typer.Exit(EXIT_INPUT) from None
         except HilbenchError as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(1) from None
+            _say(one_line(exc))
+            raise typer.Exit(EXIT_ENVIRONMENT) from None
+        except MemoryError:
+            _say("out of memory")
+            raise typer.Exit(EXIT_ENVIRONMENT) from None
+        except OSError as exc:
+            _say(_os_message(exc))
+            raise typer.Exit(EXIT_ENVIRONMENT) from None
         except KeyboardInterrupt:
             err_console.print("[yellow]interrupted[/]")
-            sys.exit(130)
+            sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
+
+
+def _say(text: str) -> None:
+    from rich.markup import escape
+
+    err_console.print(f"[bold red]error:[/] {escape(text)}", highlight=False, soft_wrap=True)

@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.common import ForceOpt, OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.outdir import run_name, staged
 
 if TYPE_CHECKING:
     from rich.progress import Progress
@@ -160,6 +161,7 @@ def compare(
     ] = None,
     svg: SvgOpt = True,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Run the comparison matrix of SCENARIO: print the table, write results and a report."""
     from hilbench.experiments.compare import plan_compare, run_compare
@@ -177,27 +179,27 @@ def compare(
         seeds=seeds,
         base_seed=scn.seed if base_seed is None else base_seed,
     )
-    out_dir = out if out is not None else Path("runs") / f"{scn.name}-compare"
-    plan = plan_compare(scenario, matrix, out_dir, bus=bus)
-    with make_executor(executor, workers) as ex:
-        if not quiet:
-            console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
-        with run_progress(quiet, "compare") as bar:
-            tid = bar.add_task("runs", total=matrix.size)
-            result = run_compare(
-                scenario,
-                matrix,
-                out_dir=out_dir,
-                executor=ex,
-                run_fn=run_fn,
-                plan=plan,
-                on_record=_on_record(bar, tid),
-            )
-    from hilbench.report import build_compare_report
+    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-compare"
+    with staged(out_dir, force=force, keep=("results.json",)) as stage:
+        plan = plan_compare(scenario, matrix, stage, bus=bus)
+        with make_executor(executor, workers) as ex:
+            if not quiet:
+                console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
+            with run_progress(quiet, "compare") as bar:
+                tid = bar.add_task("runs", total=matrix.size)
+                result = run_compare(
+                    scenario,
+                    matrix,
+                    out_dir=stage,
+                    executor=ex,
+                    run_fn=run_fn,
+                    plan=plan,
+                    on_record=_on_record(bar, tid),
+                )
+        from hilbench.report import build_compare_report
 
-    report = build_compare_report(
-        result.document(), out_dir, formats=("png", "svg") if svg else ("png",)
-    )
+        build_compare_report(result.document(), stage, formats=("png", "svg") if svg else ("png",))
+    report = out_dir / "report.html"
     if not quiet:
         for t in compare_tables(result.table, matrix.baseline):
             console.print(t)

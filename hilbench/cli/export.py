@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -11,6 +10,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from hilbench.cli.common import DEFAULT_DBC, ExportTarget, QuietOpt, console, err_console, guarded
+from hilbench.errors import InputError
 
 if TYPE_CHECKING:
     from hilbench.tools.export import ExportResult
@@ -83,7 +83,12 @@ def _run(
     to_stdout = out is not None and str(out) == "-"
     target = sys.stdout if to_stdout else out
     fmt = ExportFormat(to.value)
-    res = export_log(log, fmt, target, dbc=dbc, decoded=decoded, channel_map=mapping)
+    try:
+        res = export_log(log, fmt, target, dbc=dbc, decoded=decoded, channel_map=mapping)
+    except InputError as exc:
+        if str(log) == label:
+            raise
+        raise InputError(str(exc).replace(str(log), label)) from None  # the spool's name
     if res.summary is not None and not res.summary.in_order:
         err_console.print(
             "[yellow]warning:[/] the log's stamps are not in order; frames written in log order"
@@ -116,14 +121,16 @@ def export(
 
     mf4 needs asammdf: pip install 'hilbench\\[mf4]'.  See docs/toolbox.md.
     """
+    from hilbench.limits import LOG_MB, spool_stream
+
     database = None if no_dbc else dbc
-    if str(log) != "-":
-        _run(log, to, out, database, decoded, channel_map, quiet, str(log))
-        return
-    if out is None:
+    stdin = str(log) == "-"
+    if out is None and stdin:
         out = Path("-") if not to.binary else Path(f"stdin.{to.value}")
     with tempfile.TemporaryDirectory(prefix="hilbench-export-") as tmp:
-        spooled = Path(tmp) / "stdin.log"
-        with spooled.open("wb") as f:
-            shutil.copyfileobj(sys.stdin.buffer, f)
-        _run(spooled, to, out, database, decoded, channel_map, quiet, "stdin")
+        # a pipe (-, /dev/stdin, <(...)) is read once, into a regular file: the exporter's
+        # two passes then see the whole log (a FIFO nobody writes to reads as empty)
+        src = spool_stream(None if stdin else log, Path(tmp), "candump log", LOG_MB)
+        if out is None and src != log:
+            out = Path(f"{log.name or 'stdin'}.{to.value}")
+        _run(src, to, out, database, decoded, channel_map, quiet, "stdin" if stdin else str(log))

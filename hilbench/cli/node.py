@@ -12,7 +12,26 @@ import typer
 from hilbench.cli.common import NODE_ROLES, ScenarioArg, err_console, guarded
 from hilbench.errors import ConfigError, HilbenchError
 
-__all__ = ["ChannelOpt", "InterfaceOpt", "node"]
+__all__ = ["ChannelOpt", "InterfaceOpt", "check_channel", "node"]
+
+_IFNAMSIZ = 16
+
+
+def check_channel(channel: str) -> None:
+    """A channel name that can be a Linux network interface (the kernel's ``dev_valid_name``:
+    1..15 characters, not ``.`` or ``..``, no ``/``, ``:`` or white space); else ConfigError."""
+    bad = (
+        not channel
+        or len(channel.encode("utf-8", "surrogateescape")) >= _IFNAMSIZ
+        or channel in (".", "..")
+        or any(c in "/:" or c.isspace() or not c.isprintable() for c in channel)
+    )
+    if bad:
+        raise ConfigError(
+            f"--channel: expected an interface name (1-15 characters, no '/', ':' or spaces), "
+            f"got {channel!r}"
+        )
+
 
 InterfaceOpt = Annotated[
     str,
@@ -55,6 +74,7 @@ def node(
 
     if role not in ROLES:
         raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
+    check_channel(channel)
     scn = load_scenario(scenario)
     iface = resolve_interface(interface, channel, err_console.print)
     if iface == "virtual":

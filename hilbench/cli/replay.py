@@ -8,7 +8,8 @@ from typing import Annotated
 
 import typer
 
-from hilbench.cli.common import JsonOpt, QuietOpt, console, guarded
+from hilbench.cli.common import ForceOpt, JsonOpt, QuietOpt, console, guarded
+from hilbench.cli.outdir import staged
 from hilbench.cli.sim import metrics_table
 from hilbench.errors import ScenarioError
 
@@ -35,27 +36,33 @@ def replay(
     ] = None,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Decode LOG into trace.csv and metrics.json, with no simulation re-run.
 
     The track and vehicle for the metrics come from the scenario; the VCU's own account
     (vcu.csv beside the log, if present) adds the horizon and solver times.
     """
+    from hilbench.limits import LOG_MB, open_input
     from hilbench.metrics import write_metrics_json
     from hilbench.nodes.finalize import decode_run
+    from hilbench.replay.decode import check_decoded, read_vcu_csv_checked
     from hilbench.scenario import load_scenario
 
+    open_input(log, "candump -L log", LOG_MB).close()
     scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"
     if not scn_path.exists():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")
-    if not log.is_file():
-        raise ScenarioError(str(log), "", "expected a candump -L log file")
     scn = load_scenario(scn_path)
     out_dir = out if out is not None else log.parent / "replay"
-    out_dir.mkdir(parents=True, exist_ok=True)
     vcu = log.parent / "vcu.csv"
-    result, _ = decode_run(log, scn, out_dir=out_dir, vcu_csv=vcu if vcu.exists() else None)
-    write_metrics_json(out_dir / "metrics.json", result)
+    has_vcu = vcu.exists()
+    if has_vcu:
+        read_vcu_csv_checked(vcu)
+    with staged(out_dir, force=force, keep=()) as stage:
+        result, dec = decode_run(log, scn, out_dir=stage, vcu_csv=vcu if has_vcu else None)
+        check_decoded(dec.stats, log, scn.ts_s)
+        write_metrics_json(stage / "metrics.json", result)
     if json_out:
         typer.echo(json.dumps(result, sort_keys=True, indent=2))
     elif not quiet:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -10,7 +9,7 @@ import typer
 
 from hilbench.cli.common import console, guarded
 from hilbench.cli.compare import SvgOpt
-from hilbench.errors import ConfigError
+from hilbench.errors import ConfigError, InputError
 
 __all__ = ["report"]
 
@@ -30,6 +29,7 @@ def report(
 ) -> None:
     """Write RUN_DIR/report.html (figures embedded; also saved under RUN_DIR/figures/)."""
     from hilbench.experiments.results import load_results
+    from hilbench.limits import read_json_input
     from hilbench.report import (
         build_compare_report,
         build_run_report,
@@ -39,19 +39,28 @@ def report(
 
     if not run_dir.is_dir():
         raise ConfigError(f"{run_dir}: expected a directory")
-    formats = ("png", "svg") if svg else ("png",)
-    if (run_dir / "results.json").is_file():
-        doc = load_results(run_dir / "results.json")
-        kind = doc.get("kind")
-        if kind == "hilbench.compare":
-            path = build_compare_report(doc, run_dir, formats=formats)
-        elif kind == "hilbench.sweep":
-            path = build_sweep_report(doc, run_dir, formats=formats)
+    source = "metrics.json"
+    try:
+        formats = ("png", "svg") if svg else ("png",)
+        if (run_dir / "results.json").is_file():
+            source = "results.json"
+            doc = load_results(run_dir / "results.json")
+            kind = doc.get("kind")
+            if kind == "hilbench.compare":
+                path = build_compare_report(doc, run_dir, formats=formats)
+            elif kind == "hilbench.sweep":
+                path = build_sweep_report(doc, run_dir, formats=formats)
+            else:
+                raise ConfigError(f"{run_dir}/results.json: unknown kind {kind!r}")
+        elif (run_dir / "tune.json").is_file():
+            source = "tune.json"
+            doc = read_json_input(run_dir / "tune.json", "tune.json")
+            path = build_tune_report(doc, run_dir, formats=formats)
         else:
-            raise ConfigError(f"{run_dir}/results.json: unknown kind {kind!r}")
-    elif (run_dir / "tune.json").is_file():
-        doc = json.loads((run_dir / "tune.json").read_text(encoding="utf-8"))
-        path = build_tune_report(doc, run_dir, formats=formats)
-    else:
-        path = build_run_report(run_dir, formats=formats)
+            path = build_run_report(run_dir, formats=formats)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        # a results / tune / metrics file that parses but lacks what the report reads
+        raise InputError(
+            f"{run_dir}: {source} lacks what a report needs ({type(exc).__name__}: {exc})"
+        ) from None
     console.print(f"report: [bold]{path}[/]")

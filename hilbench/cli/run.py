@@ -8,9 +8,19 @@ from pathlib import Path
 
 import typer
 
-from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.cli.common import (
+    ForceOpt,
+    JsonOpt,
+    OutOpt,
+    QuietOpt,
+    ScenarioArg,
+    SeedOpt,
+    console,
+    guarded,
+)
 from hilbench.cli.live import live_view
-from hilbench.cli.node import ChannelOpt, InterfaceOpt
+from hilbench.cli.node import ChannelOpt, InterfaceOpt, check_channel
+from hilbench.cli.outdir import run_name, staged
 from hilbench.cli.sim import metrics_table
 
 __all__ = ["run"]
@@ -26,6 +36,7 @@ def run(
     channel: ChannelOpt = "vcan0",
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Run SCENARIO on the bench: VCU, gateway and SBW/plant nodes over CAN.
 
@@ -35,14 +46,16 @@ def run(
     misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """
     from hilbench.nodes import resolve_interface, run_bench
+    from hilbench.nodes.launcher import preflight
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import build_codec
     from hilbench.tools.live import LiveMonitor
 
+    check_channel(channel)
     overrides: dict[str, object] = {} if seed is None else {"seed": seed}
     scn = load_scenario(scenario, overrides=overrides)
     iface = scn.bus.interface if interface == "auto" else interface
-    out_dir = out if out is not None else Path("runs") / f"{scn.name}-run-{scn.seed}"
+    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-run-{scn.seed}"
     show = not (quiet or json_out)
 
     def announce(why: str) -> None:
@@ -59,17 +72,19 @@ def run(
 
     iface = resolve_interface(iface, channel, announce)
     base_dir = scenario.parent
-    bench = partial(
-        run_bench, scn, out_dir=out_dir, base_dir=base_dir, interface=iface, channel=channel
-    )
-    if not show:
-        res = bench(announce=announce)
-    else:
-        monitor = LiveMonitor(out_dir, scn, build_codec(scn, base_dir=base_dir))
-        with live_view(
-            console, monitor, monitor.expected_periods, interface=iface, deferred=True
-        ) as view:
-            res = bench(announce=announce, progress=view.progress, sidecar=view.sidecar)
+    preflight(scn, iface, channel, base_dir)
+    with staged(out_dir, force=force) as stage:
+        bench = partial(
+            run_bench, scn, out_dir=stage, base_dir=base_dir, interface=iface, channel=channel
+        )
+        if not show:
+            res = bench(announce=announce)
+        else:
+            monitor = LiveMonitor(stage, scn, build_codec(scn, base_dir=base_dir))
+            with live_view(
+                console, monitor, monitor.expected_periods, interface=iface, deferred=True
+            ) as view:
+                res = bench(announce=announce, progress=view.progress, sidecar=view.sidecar)
     if json_out:
         typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))
         return

@@ -8,7 +8,17 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.cli.common import (
+    ForceOpt,
+    JsonOpt,
+    OutOpt,
+    QuietOpt,
+    ScenarioArg,
+    SeedOpt,
+    console,
+    guarded,
+)
+from hilbench.cli.outdir import run_name, staged
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -62,6 +72,7 @@ def sim(
     seed: SeedOpt = None,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
     reproducible: bool = typer.Option(
         False,
         "--reproducible",
@@ -81,17 +92,20 @@ def sim(
 
     overrides = {} if seed is None else {"seed": seed}
     scn = load_scenario(scenario, overrides=overrides)
-    out_dir = out if out is not None else Path("runs") / f"{scn.name}-sim-{scn.seed}"
+    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-sim-{scn.seed}"
     show = not (quiet or json_out)
-    with Progress(
-        TextColumn("[bold]sim[/] {task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} periods"),
-        TimeElapsedColumn(),
-        console=console,
-        disable=not show,
-        transient=True,
-    ) as bar:
+    with (
+        staged(out_dir, force=force, keep=()) as stage,
+        Progress(
+            TextColumn("[bold]sim[/] {task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total} periods"),
+            TimeElapsedColumn(),
+            console=console,
+            disable=not show,
+            transient=True,
+        ) as bar,
+    ):
         task = bar.add_task(scn.name, total=None)
 
         def tick(done: int, total: int) -> None:
@@ -100,7 +114,7 @@ def sim(
         res = simulate(
             scn,
             base_dir=scenario.parent,
-            out_dir=out_dir,
+            out_dir=stage,
             include_timing=not reproducible,
             bus_quantisation=bus_quantisation,
             progress=tick,

@@ -7,8 +7,9 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, console, guarded
+from hilbench.cli.common import ForceOpt, OutOpt, QuietOpt, console, guarded
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
+from hilbench.cli.outdir import run_name, staged
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -68,6 +69,7 @@ def sweep(
     ] = True,
     svg: SvgOpt = True,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Run every point of SWEEP.yaml; write results.json/.csv (one row per run) and a report."""
     from hilbench.experiments.executors import make_executor
@@ -76,34 +78,36 @@ def sweep(
 
     spec = load_sweep(sweep_file)
     name = spec.name or sweep_file.stem
-    out_dir = out if out is not None else Path("runs") / f"sweep-{name}"
-    runs = expand_sweep(spec, sweep_file, runs_dir=(out_dir / "runs") if traces else None)
-    with make_executor(executor, workers) as ex:
-        if not quiet:
-            console.print(f"{len(runs)} runs on {ex.name} -> {out_dir}")
-        with run_progress(quiet, "sweep") as bar:
-            tid = bar.add_task("runs", total=len(runs))
+    out_dir = out if out is not None else Path("runs") / f"sweep-{run_name(name)}"
+    with staged(out_dir, force=force, keep=("results.json",)) as stage:
+        runs = expand_sweep(spec, sweep_file, runs_dir=(stage / "runs") if traces else None)
+        with make_executor(executor, workers) as ex:
+            if not quiet:
+                console.print(f"{len(runs)} runs on {ex.name} -> {out_dir}")
+            with run_progress(quiet, "sweep") as bar:
+                tid = bar.add_task("runs", total=len(runs))
 
-            def tick(_: RunRecord) -> None:
-                bar.advance(tid)
+                def tick(_: RunRecord) -> None:
+                    bar.advance(tid)
 
-            res = run_sweep(
-                spec,
-                sweep_file,
-                runs,
-                out_dir=out_dir,
-                executor=ex,
-                run_fn=run_sim_task,
-                on_record=tick,
-            )
-    from hilbench.experiments.results import load_results
-    from hilbench.report import build_sweep_report
+                res = run_sweep(
+                    spec,
+                    sweep_file,
+                    runs,
+                    out_dir=stage,
+                    executor=ex,
+                    run_fn=run_sim_task,
+                    on_record=tick,
+                )
+        from hilbench.experiments.results import load_results
+        from hilbench.report import build_sweep_report
 
-    report = build_sweep_report(
-        load_results(out_dir / "results.json"),
-        out_dir,
-        formats=("png", "svg") if svg else ("png",),
-    )
+        build_sweep_report(
+            load_results(stage / "results.json"),
+            stage,
+            formats=("png", "svg") if svg else ("png",),
+        )
+    report = out_dir / "report.html"
     if not quiet:
         console.print(sweep_table(res))
     console.print(f"results: [bold]{out_dir / 'results.csv'}[/], {out_dir / 'results.json'}")

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.common import ForceOpt, OutOpt, QuietOpt, ScenarioArg, console, guarded
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
+from hilbench.cli.outdir import run_name, staged
 from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -77,6 +79,7 @@ def tune(
     out: OutOpt = None,
     svg: SvgOpt = True,
     quiet: QuietOpt = False,
+    force: ForceOpt = False,
 ) -> None:
     """Tune k1, b1, k2, b2, k3, b3 of Eq. 8 by PSO; write OUT/tuned.yaml and a report."""
     from rich.table import Table
@@ -102,61 +105,79 @@ def tune(
         np_budget=np_budget,
     )
     pso = _pso(paper, iterations, particles, pso_seed)
-    out_dir = out if out is not None else Path("runs") / f"{scn.name}-tune"
-    ckpt = checkpoint if checkpoint is not None else out_dir / "checkpoint.json"
-    per_iter = pso.particles * seeds
-    with make_executor(executor, workers) as ex:
-        if not quiet:
-            console.print(
-                f"PSO {pso.particles} particles x {pso.iterations} iterations x {seeds} seeds "
-                f"on {ex.name}; checkpoint {ckpt}"
-            )
-        with run_progress(quiet, "tune") as bar:
-            tid = bar.add_task("runs", total=per_iter * pso.iterations + seeds)
+    from hilbench.limits import RUNS
 
-            def tick(_: RunRecord) -> None:
-                bar.advance(tid)
-
-            def done(st: PsoState) -> None:
-                bar.update(tid, completed=seeds + per_iter * st.iteration)
-                if not quiet:
-                    bar.console.print(f"iteration {st.iteration}: best fitness {st.gbest_f:.6g}")
-
-            res = run_tune(
-                settings,
-                pso,
-                executor=ex,
-                run_fn=run_sim_task,
-                checkpoint=ckpt,
-                resume=resume,
-                on_iteration=done,
-                on_record=tick,
-            )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    note = (
-        f"controller {kind}, f_time '{time_mode}', weights {time_weight}/{error_weight}, "
-        f"{pso.particles} particles x {pso.iterations} iterations, {seeds} seeds"
+    RUNS.check(
+        pso.particles * pso.iterations * seeds + seeds,
+        "tune: particles x iterations x seeds (+ the reference)",
+        "or lower --particles, --iterations or --seeds",
     )
+    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-tune"
+    # --resume continues this tune's own checkpoint in place; a new tune is staged
+    place: AbstractContextManager[Path] = (
+        nullcontext(out_dir)
+        if resume
+        else staged(out_dir, force=force, keep=("checkpoint.json", "tune.json"))
+    )
+    with place as stage:
+        ckpt = checkpoint if checkpoint is not None else stage / "checkpoint.json"
+        per_iter = pso.particles * seeds
+        with make_executor(executor, workers) as ex:
+            if not quiet:
+                console.print(
+                    f"PSO {pso.particles} particles x {pso.iterations} iterations x {seeds} seeds "
+                    f"on {ex.name}; checkpoint {ckpt}"
+                )
+            with run_progress(quiet, "tune") as bar:
+                tid = bar.add_task("runs", total=per_iter * pso.iterations + seeds)
+
+                def tick(_: RunRecord) -> None:
+                    bar.advance(tid)
+
+                def done(st: PsoState) -> None:
+                    bar.update(tid, completed=seeds + per_iter * st.iteration)
+                    if not quiet:
+                        bar.console.print(
+                            f"iteration {st.iteration}: best fitness {st.gbest_f:.6g}"
+                        )
+
+                res = run_tune(
+                    settings,
+                    pso,
+                    executor=ex,
+                    run_fn=run_sim_task,
+                    checkpoint=ckpt,
+                    resume=resume,
+                    on_iteration=done,
+                    on_record=tick,
+                )
+        stage.mkdir(parents=True, exist_ok=True)
+        note = (
+            f"controller {kind}, f_time '{time_mode}', weights {time_weight}/{error_weight}, "
+            f"{pso.particles} particles x {pso.iterations} iterations, {seeds} seeds"
+        )
+        tuned = stage / "tuned.yaml"
+        tuned.write_text(
+            tuned_yaml(res.best, fitness=res.fitness, scenario=str(scenario), note=note),
+            encoding="utf-8",
+        )
+        doc = {
+            "kind": "hilbench.tune",
+            "scenario": str(scenario),
+            "settings": note,
+            "best": res.best,
+            "fitness": res.fitness,
+            "reference": res.reference,
+            "history": res.history,
+        }
+        (stage / "tune.json").write_text(
+            json.dumps(round_floats(doc), indent=1, sort_keys=True) + "\n", encoding="utf-8"
+        )
+        from hilbench.report import build_tune_report
+
+        build_tune_report(doc, stage, formats=("png", "svg") if svg else ("png",))
+    report = out_dir / "report.html"
     tuned = out_dir / "tuned.yaml"
-    tuned.write_text(
-        tuned_yaml(res.best, fitness=res.fitness, scenario=str(scenario), note=note),
-        encoding="utf-8",
-    )
-    doc = {
-        "kind": "hilbench.tune",
-        "scenario": str(scenario),
-        "settings": note,
-        "best": res.best,
-        "fitness": res.fitness,
-        "reference": res.reference,
-        "history": res.history,
-    }
-    (out_dir / "tune.json").write_text(
-        json.dumps(round_floats(doc), indent=1, sort_keys=True) + "\n", encoding="utf-8"
-    )
-    from hilbench.report import build_tune_report
-
-    report = build_tune_report(doc, out_dir, formats=("png", "svg") if svg else ("png",))
     if not quiet:
         t = Table(title="tuned Eq. 8 coefficients", header_style="bold")
         t.add_column("coefficient")

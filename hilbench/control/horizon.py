@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from hilbench.scenario.model import HorizonConfig
 
 __all__ = ["adaptive_horizon"]
@@ -25,6 +27,8 @@ def adaptive_horizon(
         + cfg.k3 * max(tau_s, 0.0) / cfg.tau_ref_s
         + cfg.b3
     )
+    if not math.isfinite(raw):  # cannot happen within the scenario's bounds; never a crash
+        raw = cfg.np_min if raw < 0 else cfg.np_max
     np_ = min(max(round(raw), cfg.np_min), cfg.np_max)
     nc = max(1, min(np_, round(np_ / cfg.n)))
     return np_, nc

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from hilbench.errors import ConfigError
 from hilbench.experiments.tasks import RunTask
+from hilbench.limits import RUNS
 
 __all__ = [
     "CONTROLLERS",
@@ -71,7 +72,7 @@ class CompareMatrix:
     ) -> CompareMatrix:
         if seeds < 1:
             raise ConfigError(f"--seeds: expected an integer >= 1, got {seeds}")
-        return cls(
+        m = cls(
             controllers=tuple(parse_list(controllers, option="--controllers", choices=CONTROLLERS)),
             distributions=tuple(
                 parse_list(distributions, option="--distributions", choices=DISTRIBUTIONS)
@@ -80,6 +81,13 @@ class CompareMatrix:
             seeds=seeds,
             base_seed=base_seed,
         )
+        # counted before a single task is built (--seeds 1e9 must not build 1e10 tasks)
+        RUNS.check(
+            m.size,
+            "compare: controllers x distributions x peaks x seeds",
+            "or lower --seeds or split the matrix",
+        )
+        return m
 
     @property
     def baseline(self) -> str:

@@ -64,6 +64,8 @@ class PsoSettings:
             raise ConfigError(f"--particles: expected an integer >= 1, got {self.particles}")
         if self.iterations < 1:
             raise ConfigError(f"--iterations: expected an integer >= 1, got {self.iterations}")
+        if self.seed < 0:
+            raise ConfigError(f"--pso-seed: expected an integer >= 0, got {self.seed}")
         if not (0 < self.v_max_frac <= 1):
             raise ConfigError(f"PSO v_max_frac: expected (0, 1], got {self.v_max_frac}")
 
@@ -244,15 +246,42 @@ def save_checkpoint(path: Path, state: PsoState, meta: dict[str, object]) -> Non
 
 def load_checkpoint(path: Path) -> tuple[dict[str, object], PsoState]:
     """Read a checkpoint written by :func:`save_checkpoint`: (meta, state)."""
+    from hilbench.limits import read_text_input
+
+    if not path.exists():
+        raise ConfigError(f"--resume: checkpoint {path} does not exist")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"--resume: checkpoint {path} does not exist") from None
-    except (OSError, json.JSONDecodeError) as exc:
+        doc = json.loads(read_text_input(path, "tune checkpoint"))
+    except json.JSONDecodeError as exc:
         raise ConfigError(f"--resume: cannot read checkpoint {path}: {exc}") from None
     if not isinstance(doc, dict) or doc.get("kind") != "hilbench.tune-checkpoint":
         raise ConfigError(f"--resume: {path} is not a hilbench tune checkpoint")
     meta, state = doc.get("meta"), doc.get("state")
     if not isinstance(meta, dict) or not isinstance(state, dict):
         raise ConfigError(f"--resume: {path}: malformed checkpoint")
-    return meta, PsoState.from_json(state)
+    try:
+        swarm = PsoState.from_json(state)
+    except (KeyError, TypeError, ValueError) as exc:
+        what = f"no {exc}" if isinstance(exc, KeyError) else one_line_error(exc)
+        raise ConfigError(f"--resume: {path}: malformed checkpoint state ({what})") from None
+    n, d = swarm.x.shape if swarm.x.ndim == 2 else (0, 0)
+    shapes = {
+        "lower": (d,),
+        "upper": (d,),
+        "v": (n, d),
+        "pbest_x": (n, d),
+        "pbest_f": (n,),
+        "gbest_x": (d,),
+    }
+    bad = [k for k, shp in shapes.items() if getattr(swarm, k).shape != shp]
+    if n == 0 or d == 0 or bad:
+        raise ConfigError(
+            f"--resume: {path}: malformed checkpoint state (swarm arrays of inconsistent shape: "
+            f"{', '.join(bad) or 'x'})"
+        )
+    return meta, swarm
+
+
+def one_line_error(exc: BaseException) -> str:
+    """An exception's message on one line."""
+    return " ".join(str(exc).split()) or type(exc).__name__

@@ -101,10 +101,9 @@ def write_json(path: Path, doc: Mapping[str, object]) -> None:
 
 def load_results(path: Path) -> dict[str, object]:
     """Read a ``results.json`` back."""
-    doc = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(doc, dict):
-        raise ValueError(f"{path}: expected a JSON object")
-    return doc
+    from hilbench.limits import LOG_MB, read_json_input
+
+    return read_json_input(path, "results.json", LOG_MB)
 
 
 def format_interval(entry: Mapping[str, object], digits: int = 4) -> str:

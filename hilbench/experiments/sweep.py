@@ -28,6 +28,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import stat
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +48,7 @@ from hilbench.experiments.tasks import (
     load_task_scenario,
     validate_task,
 )
+from hilbench.limits import RUNS
 
 __all__ = [
     "MAX_RUNS",
@@ -84,6 +86,10 @@ class RangeSpec(_Frozen):
             raise ValueError("low must be below high")
         if self.log and self.low <= 0:
             raise ValueError("log needs low > 0")
+        if not math.isfinite(self.high - self.low):
+            raise ValueError("high - low must be a finite number (the range overflows)")
+        if self.integer and math.ceil(self.low) > math.floor(self.high):
+            raise ValueError("an integer range must hold an integer")
         return self
 
 
@@ -143,6 +149,15 @@ class SweepFile(_Frozen):
     def swept(self) -> list[str]:
         return [*self.grid, *self.zipped, *self.random]
 
+    def count(self) -> int:
+        """Points of the sweep, counted from the axes without building one."""
+        if self.random:
+            return self.samples or 0
+        n = math.prod(len(vs) for vs in self.grid.values())
+        if self.zipped:
+            n *= len(next(iter(self.zipped.values())))
+        return n
+
     def points(self) -> list[dict[str, Scalar]]:
         """The swept values of every point, before links."""
         if self.random:
@@ -174,6 +189,8 @@ class SweepFile(_Frozen):
             if isinstance(src, bool) or not isinstance(src, int | float):
                 raise ValueError(f"link {target}: {ln.source} = {src!r} is not a number")
             v = ln.scale * src + ln.offset
+            if not math.isfinite(v):
+                raise ValueError(f"link {target}: {ln.scale} * {src} + {ln.offset} overflows")
             out[target] = round(v) if ln.round else v
         return out
 
@@ -192,7 +209,18 @@ class SweepRun:
 
 def _read_yaml(path: Path) -> object:
     try:
-        raw = path.read_bytes()
+        st = os.stat(path)
+    except OSError as exc:
+        raise ScenarioError(
+            str(path), "<file>", f"expected a readable sweep file, got {exc.strerror}"
+        ) from None
+    if not stat.S_ISREG(st.st_mode):  # a FIFO would block the read forever
+        raise ScenarioError(str(path), "<file>", "expected a regular file (a sweep YAML)")
+    if st.st_size > _MAX_BYTES:
+        raise ScenarioError(str(path), "<file>", f"expected at most {_MAX_BYTES} bytes")
+    try:
+        with path.open("rb") as fh:
+            raw = fh.read(_MAX_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(
             str(path), "<file>", f"expected a readable sweep file, got {exc.strerror}"
@@ -245,12 +273,13 @@ def expand_sweep(
         raise ScenarioError(
             str(sweep_path), "scenario", f"expected a valid scenario: {exc}"
         ) from None
+    # counted before a single point is built (a 1e12-point grid must not be built first)
+    RUNS.check(
+        sweep.count() * sweep.replicates,
+        f"{sweep_path}: grid x zip (or samples) x replicates",
+        "or sweep fewer values",
+    )
     points = sweep.points()
-    total = len(points) * sweep.replicates
-    if total > MAX_RUNS:
-        raise ScenarioError(
-            str(sweep_path), "<top-level>", f"expected at most {MAX_RUNS} runs, got {total}"
-        )
     runs: list[SweepRun] = []
     for point in points:
         try:

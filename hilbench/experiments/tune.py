@@ -242,9 +242,15 @@ def run_tune(
                 "swarm differ); start without --resume or use its settings"
             )
         ref = meta.get("reference")
-        if not isinstance(ref, dict):
+        vals = [ref.get(k) for k in ("f_time", "f_error")] if isinstance(ref, dict) else []
+        nums = [
+            float(v)
+            for v in vals
+            if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+        ]
+        if len(nums) != 2:
             raise ConfigError(f"--resume: {checkpoint}: no reference evaluation")
-        prob.ref_time, prob.ref_error = float(ref["f_time"]), float(ref["f_error"])
+        prob.ref_time, prob.ref_error = nums[0], nums[1]
     else:
         r = prob.evaluate(np.asarray([prob.start]), on_record)[0]
         if not (r.f_time > 0 and r.f_error > 0 and math.isfinite(r.f_time + r.f_error)):

@@ -153,7 +153,7 @@ def node_stats(node: Node) -> dict[str, Any]:
     return out
 
 
-def _preflight(scn: Scenario, iface: str, channel: str, base_dir: Path | None) -> Codec:
+def preflight(scn: Scenario, iface: str, channel: str, base_dir: Path | None) -> Codec:
     """Check everything a run needs before anything is written; the run's codec."""
     if iface not in INTERFACES:
         raise ConfigError(f"bus.interface: expected auto, {', '.join(INTERFACES)}, got {iface!r}")
@@ -191,7 +191,7 @@ def run_bench(
     """
     t_start = time.monotonic()
     iface = resolve_interface(interface, channel, announce)
-    codec = _preflight(scn, iface, channel, base_dir)
+    codec = preflight(scn, iface, channel, base_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
     outcome = Outcome()

@@ -40,12 +40,12 @@ from hilbench.bus.messages import (
 )
 from hilbench.bus.wrap import unwrap, unwrap_s, unwrap_seq
 from hilbench.delay.types import Command, LatchReport
-from hilbench.errors import BusError
+from hilbench.errors import BusError, InputError
 from hilbench.faults.kinds import GATEWAY_FAULT_KINDS, kind_of_code
 from hilbench.sim.record import ControllerInfo, LatchInfo, StepRecord
 from hilbench.vehicle.state import VehicleState
 
-__all__ = ["BusStats", "LogDecoder", "read_vcu_csv"]
+__all__ = ["BusStats", "LogDecoder", "check_decoded", "read_vcu_csv", "read_vcu_csv_checked"]
 
 
 @dataclass
@@ -68,6 +68,22 @@ class BusStats:
     """seq -> SBW arrival stamp minus VCU send stamp, as a VCU recovers it (bounded: last 4096)."""
     drawn_delays: dict[int, float] = field(default_factory=dict)
     """seq -> the delay the gateway announced in GW_Diag (bounded: last 4096)."""
+    states: int = 0
+    """Complete vehicle-state samples assembled (one per period in a clean log)."""
+    states_off_grid: int = 0
+    """States whose time is not a multiple of Ts (by more than 5 % of Ts): Ts mismatch."""
+    states_same_period: int = 0
+    """States that fall in the period of the previous one: the log's Ts is shorter."""
+    states_backwards: int = 0
+    """States older than the previous one (a log in reverse order, or two runs in one)."""
+    states_skipping: int = 0
+    """States more than one period after the previous one: the log's Ts is longer."""
+    state_step_s: float | None = None
+    """The time between the first two states (the log's own Ts in a clean log)."""
+    stamps_backwards: int = 0
+    """Lines whose stamp is older than the previous line's."""
+    periods: int = 0
+    """Period records emitted (a state and whatever came with it)."""
 
 
 @dataclass
@@ -83,17 +99,83 @@ def read_vcu_csv(path: Path) -> Iterator[tuple[int, ControllerInfo]]:
     """(k, info) rows of the VCU's ``vcu.csv``."""
     with path.open(encoding="utf-8") as fh:
         for row in csv.DictReader(fh):
-            yield (
-                int(row["k"]),
-                ControllerInfo(
-                    np=int(row["np"]),
-                    nc=int(row["nc"]),
-                    delay_bound=int(row["delay_bound"]),
-                    tau_est=float(row["tau_est"] or 0.0),
-                    failed=row["failed"] == "1",
-                    solve_s=float(row["solve_ms"]) * 1e-3,
-                ),
-            )
+            yield _vcu_row(row)
+
+
+def check_decoded(stats: BusStats, log: Path, ts: float) -> None:
+    """Refuse (InputError) a decoded log that is not one run of this bench at period ``ts``:
+    no decodable period, states that go back in time, or states that do not sit one per
+    period on the Ts grid (the scenario's Ts is not the log's)."""
+    if stats.periods == 0:
+        raise InputError(
+            f"{log}: no decodable period in {stats.frames} frames ({stats.foreign} foreign, "
+            f"{stats.crc_errors} bad CRC, {stats.counter_errors} implausible counter); "
+            "expected a candump log of a hilbench run"
+        )
+    ours = stats.frames - stats.foreign
+    if 2 * stats.stamps_backwards > stats.frames:
+        raise InputError(
+            f"{log}: the stamps go back in time at {stats.stamps_backwards} of {stats.frames} "
+            "lines; expected a log in time order (not reversed)"
+        )
+    if 2 * (stats.crc_errors + stats.counter_errors) > ours:
+        raise InputError(
+            f"{log}: {stats.crc_errors + stats.counter_errors} of {ours} frames of the bench "
+            "fail their CRC or alive-counter check; expected one run's log in its order"
+        )
+    if stats.states_backwards:
+        raise InputError(
+            f"{log}: the vehicle state goes back in time at {stats.states_backwards} of "
+            f"{stats.states} samples; expected one run in time order (not reversed or merged)"
+        )
+    n = max(1, stats.states - 1)
+    wrong = max(stats.states_off_grid, stats.states_same_period, stats.states_skipping)
+    if 2 * wrong > n:
+        step = stats.state_step_s
+        seen = "" if step is None else f"; the log's states are {step:.6g} s apart"
+        raise InputError(
+            f"{log}: the log does not match the scenario's ts_s = {ts:g} s{seen}; "
+            "give the run's own scenario (--scenario)"
+        )
+
+
+def read_vcu_csv_checked(path: Path) -> list[tuple[int, ControllerInfo]]:
+    """:func:`read_vcu_csv` of a file the user gave: bounded, every row checked; a junk
+    file is an InputError naming the line."""
+    from hilbench.limits import read_text_input
+
+    text = read_text_input(path, "VCU account (vcu.csv)")
+    out: list[tuple[int, ControllerInfo]] = []
+    reader = csv.DictReader(text.splitlines())
+    missing = [c for c in _VCU_COLUMNS if c not in (reader.fieldnames or [])]
+    if missing:
+        raise InputError(
+            f"{path}: expected a vcu.csv with columns {', '.join(_VCU_COLUMNS)}; "
+            f"missing {', '.join(missing)}"
+        )
+    for line, row in enumerate(reader, start=2):
+        try:
+            out.append(_vcu_row(row))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{path}: line {line}: expected a vcu.csv row, got {exc}") from None
+    return out
+
+
+_VCU_COLUMNS = ("k", "np", "nc", "delay_bound", "tau_est", "failed", "solve_ms")
+
+
+def _vcu_row(row: dict[str, str]) -> tuple[int, ControllerInfo]:
+    return (
+        int(row["k"]),
+        ControllerInfo(
+            np=int(row["np"]),
+            nc=int(row["nc"]),
+            delay_bound=int(row["delay_bound"]),
+            tau_est=float(row["tau_est"] or 0.0),
+            failed=row["failed"] == "1",
+            solve_s=float(row["solve_ms"]) * 1e-3,
+        ),
+    )
 
 
 #: Messages the decoder judges by CRC and counter (the state frames: their assembler does).
@@ -128,6 +210,8 @@ class LogDecoder:
         self._k_max = -1
         self._k_done = -1  # the newest period emitted
         self._guards = StreamGuards()
+        self._state_t: float | None = None
+        self._state_k = -1
 
     def _k_of(self, t: float) -> int:
         return int(t / self.ts + 1e-6)
@@ -141,7 +225,9 @@ class LogDecoder:
             return
         st = self._states.add(msg)
         if st is not None:
-            k = round(st.t / self.ts)
+            x = st.t / self.ts
+            k = round(x)
+            self._judge_state(st.t, k, x)
             p = self._period(k)
             if p is not None:  # else a state of a period already emitted: too late
                 p.state = st
@@ -173,6 +259,22 @@ class LogDecoder:
                 self._bound(self.stats.recovered_delays)
         elif isinstance(msg, SbwStatus | SbwStatusEcho | SbwStatusMailbox):
             self._status_part(msg)
+
+    def _judge_state(self, t: float, k: int, x: float) -> None:
+        bs = self.stats
+        bs.states += 1
+        if abs(x - k) > 0.05:
+            bs.states_off_grid += 1
+        if self._state_t is not None:
+            if bs.state_step_s is None:
+                bs.state_step_s = t - self._state_t
+            if t < self._state_t:
+                bs.states_backwards += 1
+            elif k == self._state_k:
+                bs.states_same_period += 1
+            elif k > self._state_k + 1:
+                bs.states_skipping += 1
+        self._state_t, self._state_k = t, k
 
     def _command(self, msg: TargetAngle) -> None:
         seq = unwrap_seq(msg.seq, self._seq_ref)
@@ -235,6 +337,7 @@ class LogDecoder:
             self._k_done = max(self._k_done, k)
             if p.state is None:  # a command or report without its state (a partial log)
                 continue
+            self.stats.periods += 1
             drawn = None if p.cmd is None else self._drawn.pop(p.cmd.seq, None)
             yield StepRecord(
                 k=k, state=p.state, cmd=p.cmd, drawn_delay=drawn, latches=tuple(p.latches)
@@ -247,8 +350,12 @@ class LogDecoder:
         """Every period's record, in order."""
         try:
             frames = read_candump_log(path, skip_truncated=True, on_truncated=self._truncated)
+            last_stamp = float("-inf")
             for frame in frames:
                 self.stats.frames += 1
+                if frame.timestamp < last_stamp:
+                    self.stats.stamps_backwards += 1
+                last_stamp = frame.timestamp
                 try:
                     msg = self.codec.decode(frame)
                 except BusError:
@@ -264,7 +371,7 @@ class LogDecoder:
                 self._on(msg)
                 yield from self._emit_until(self._k_max - 2)
         except (OSError, ValueError) as exc:
-            raise BusError(f"{path}: cannot read the candump log: {exc}") from exc
+            raise InputError(f"{path}: cannot read the candump log: {exc}") from exc
         finally:
             self.stats.counter_errors = (
                 self._guards.rejected_counter + self._states.guards.rejected_counter

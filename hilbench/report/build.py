@@ -234,12 +234,12 @@ def build_compare_report(
 
 def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Path:
     """Figures and ``report.html`` of one ``hilbench sim`` run directory."""
-    import json
+    from hilbench.limits import read_json_input
 
     mpath = run_dir / "metrics.json"
     if not mpath.is_file() or not (run_dir / "trace.csv").is_file():
         raise ConfigError(f"{run_dir}: expected a run directory with metrics.json and trace.csv")
-    metrics = json.loads(mpath.read_text(encoding="utf-8"))
+    metrics = read_json_input(mpath, "metrics.json")
     tr = load_trace(run_dir / "trace.csv")
     scn = _scenario(run_dir)
     name = scn.name if scn else run_dir.name

@@ -7,6 +7,7 @@ cells (e.g. ``applied_value`` before the first latch) become NaN.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 
@@ -29,19 +30,28 @@ def _num(text: str) -> float:
 
 def load_trace(path: Path) -> Trace:
     """Every column of ``trace.csv`` as a float array (NaN for empty cells)."""
-    try:
-        fh = path.open(encoding="utf-8", newline="")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the trace: {exc.strerror}") from None
+    from hilbench.limits import LOG_MB, open_input
+
+    fh = io.TextIOWrapper(open_input(path, "trace.csv", LOG_MB), encoding="utf-8", newline="")
     with fh:
         reader = csv.reader(fh)
-        header = next(reader, None)
-        if not header:
-            raise ConfigError(f"{path}: empty trace")
-        cols: list[list[float]] = [[] for _ in header]
-        for row in reader:
-            for i, cell in enumerate(row[: len(header)]):
-                cols[i].append(_num(cell))
+        try:
+            header = next(reader, None)
+            if not header:
+                raise ConfigError(f"{path}: empty trace")
+            cols: list[list[float]] = [[] for _ in header]
+            for row in reader:
+                if len(row) != len(header):
+                    raise ConfigError(
+                        f"{path}: line {reader.line_num}: expected {len(header)} cells, "
+                        f"got {len(row)} (a truncated or edited trace)"
+                    )
+                for i, cell in enumerate(row):
+                    cols[i].append(_num(cell))
+        except (ValueError, UnicodeDecodeError, csv.Error) as exc:
+            raise ConfigError(
+                f"{path}: line {reader.line_num}: expected numbers, got {exc}"
+            ) from None
     try:
         return {
             name: np.asarray(vals, dtype=np.float64)

@@ -37,6 +37,37 @@ __all__ = [
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
 Prob = Annotated[float, Field(ge=0, le=1)]
+Coeff = Annotated[
+    float,
+    Field(
+        ge=-1e4,
+        le=1e4,
+        description=(
+            "Eq. 8 coefficient (Table 4); |value| <= 1e4, far beyond the PSO search box, so "
+            "Np stays a finite number of steps."
+        ),
+    ),
+]
+Weight = Annotated[
+    float,
+    Field(
+        le=1e12,
+        description=(
+            "Cost weight; at most 1e12: weights further apart than that leave the QP's "
+            "Hessian beyond double precision and every solve fails."
+        ),
+    ),
+]
+DelayS = Annotated[
+    float,
+    Field(
+        le=10,
+        description=(
+            "Delay parameter [s], at most 10 s (as faults.reorder.extra_delay_s): a longer "
+            "gateway delay is a link outage, modelled by faults.outages."
+        ),
+    ),
+]
 
 
 class _Frozen(BaseModel):
@@ -80,15 +111,24 @@ class HorizonConfig(_Frozen):
     Vx' = Vx / vx_ref_mps, C' = |curvature| / curvature_ref_per_m, tau' = tau / tau_ref_s.
     """
 
-    k1: float = 5.32
-    b1: float = 8.21
-    k2: float = 0.05
-    b2: float = 0.45
-    k3: float = 0.23
-    b3: float = 1.12
-    vx_ref_mps: Pos = 120.0 / 3.6
-    curvature_ref_per_m: Pos = 1.0
-    tau_ref_s: Pos = 0.001
+    k1: Coeff = 5.32
+    b1: Coeff = 8.21
+    k2: Coeff = 0.05
+    b2: Coeff = 0.45
+    k3: Coeff = 0.23
+    b3: Coeff = 1.12
+    vx_ref_mps: Annotated[float, Field(ge=0.1, le=1000)] = Field(
+        default=120.0 / 3.6,
+        description="Speed normalisation of Eq. 8 [m/s]; 0.1..1000 keeps k1 Vx' finite.",
+    )
+    curvature_ref_per_m: Annotated[float, Field(ge=1e-6, le=1e3)] = Field(
+        default=1.0,
+        description="Curvature normalisation of Eq. 8 [1/m]; 1e-6..1e3 keeps k2 C' finite.",
+    )
+    tau_ref_s: Annotated[float, Field(ge=1e-6, le=10)] = Field(
+        default=0.001,
+        description="Delay normalisation of Eq. 8 [s]; 1e-6..10 keeps k3 tau' finite.",
+    )
     np_min: Annotated[int, Field(ge=2, le=200)] = 5
     np_max: Annotated[int, Field(ge=2, le=200)] = 80
     n: Annotated[int, Field(ge=1, le=50)] = 4
@@ -146,10 +186,10 @@ class ControllerConfig(_Frozen):
     solver: Literal["daqp", "osqp"] = "daqp"  # daqp: dense active set (exact); osqp: ADMM
     np: Annotated[int, Field(ge=1, le=200)] = 20
     nc: Annotated[int, Field(ge=1, le=200)] = 5
-    q_yaw: NonNeg = 2000.0
-    q_y: NonNeg = 10000.0
-    r_du: Pos = 5e5
-    rho: Pos = 1e5
+    q_yaw: Annotated[Weight, Field(ge=0)] = 2000.0
+    q_y: Annotated[Weight, Field(ge=0)] = 10000.0
+    r_du: Annotated[Weight, Field(gt=0)] = 5e5
+    rho: Annotated[Weight, Field(gt=0)] = 1e5
     slack_max: NonNeg = 1.0
     hard_penalty: Annotated[float, Field(ge=1, le=1e12)] = 1e4
     constraint_points: Annotated[int, Field(ge=0, le=500)] = 8  # 0: every prediction step
@@ -178,21 +218,35 @@ class DelayConfig(_Frozen):
     min(draw, peak).  Parameters left out default from the peak: gaussian mean peak/2,
     std peak/6; uniform [0, peak]; exponential scale peak/3; rayleigh scale peak/3.
     ``trace`` reads one delay in seconds per line from ``trace_file`` (relative to the
-    scenario file) and repeats it.
+    scenario file) and repeats it.  Every delay parameter is at most 10 s, the bound of
+    ``faults.reorder.extra_delay_s``: a longer gateway delay is a link outage
+    (``faults.outages``), and a 1e300 s peak would only give a run without a command.
     """
 
     kind: Literal["none", "constant", "gaussian", "uniform", "exponential", "rayleigh", "trace"] = (
         "none"
     )
-    peak_s: Pos | None = None
-    peak_ts: Pos | None = None
+    peak_s: Annotated[DelayS, Field(gt=0)] | None = Field(
+        default=None,
+        description=(
+            "Peak [s], at most 10 s (as faults.reorder.extra_delay_s): a longer gateway delay "
+            "is a link outage, modelled by faults.outages."
+        ),
+    )
+    peak_ts: Annotated[float, Field(gt=0, le=500)] | None = Field(
+        default=None,
+        description=(
+            "Peak in multiples of Ts, at most 500 (10 s at Ts = 20 ms; a longer gateway delay "
+            "is a link outage, modelled by faults.outages)."
+        ),
+    )
     clip: Literal["truncate", "saturate"] = "truncate"
-    mean_s: NonNeg | None = None
-    std_s: Pos | None = None
-    low_s: NonNeg | None = None
-    high_s: NonNeg | None = None
-    scale_s: Pos | None = None
-    value_s: NonNeg | None = None
+    mean_s: Annotated[DelayS, Field(ge=0)] | None = None
+    std_s: Annotated[DelayS, Field(gt=0)] | None = None
+    low_s: Annotated[DelayS, Field(ge=0)] | None = None
+    high_s: Annotated[DelayS, Field(ge=0)] | None = None
+    scale_s: Annotated[DelayS, Field(gt=0)] | None = None
+    value_s: Annotated[DelayS, Field(ge=0)] | None = None
     trace_file: str | None = None
 
     @model_validator(mode="after")
@@ -239,8 +293,16 @@ class SbwConfig(_Frozen):
     target to 0 at the actuator's rate limit; the next valid command ends it.
     """
 
-    cycle_s: Pos | None = None  # None: equal to Ts
-    phase_s: NonNeg = 0.0
+    cycle_s: Annotated[float, Field(gt=0, le=1)] | None = Field(
+        default=None,
+        description=(
+            "SBW cycle [s] (null: equal to Ts), at most 1 s: five periods at the longest Ts; "
+            "an actuator that samples its command less often steers nothing in a run."
+        ),
+    )
+    phase_s: Annotated[float, Field(ge=0, le=1)] = Field(
+        default=0.0, description="Offset of the first SBW cycle start [s], at most 1 s."
+    )
     policy: Literal["newest-arrival", "newest-seq"] = "newest-arrival"
     timeout_cycles: Annotated[int, Field(ge=1, le=100000)] = Field(
         default=10, description="SBW cycle starts without a valid command before the safe reaction."
@@ -318,7 +380,7 @@ class CorruptConfig(_Frozen):
 class OutageConfig(_Frozen):
     """A link outage: no command whose release falls in [start_s, start_s + duration_s)."""
 
-    start_s: NonNeg = 0.0
+    start_s: Annotated[float, Field(ge=0, le=3600)] = 0.0
     duration_s: Annotated[float, Field(ge=0, le=3600)] = 0.0
 
 

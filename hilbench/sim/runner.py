@@ -24,6 +24,7 @@ from hilbench.delay import SbwClock, SbwMailbox, make_sampler
 from hilbench.delay.distributions import ConstantDelay, DelaySampler, NoDelay, TraceDelay
 from hilbench.errors import BusError, ConfigError
 from hilbench.faults.inject import FaultInjector
+from hilbench.limits import PERIODS
 from hilbench.metrics import write_metrics_json
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.sim.cores import GatewayCore, LatchEvent, SbwPlantCore, VcuCore, sendable
@@ -40,6 +41,7 @@ __all__ = [
     "build_gateway",
     "build_sbw",
     "build_vcu",
+    "check_periods",
     "counter_window",
     "latch_info",
     "max_steps",
@@ -194,6 +196,7 @@ def build_bench(
     if codec is None and scn.bus.dbc_file is not None:
         codec = build_codec(scn, base_dir=base_dir)
     sbw, track, params = build_sbw(scn, base_dir=base_dir)
+    check_periods(scn, track)
     return Bench(
         scenario=scn,
         track=track,
@@ -204,11 +207,26 @@ def build_bench(
     )
 
 
+def check_periods(scn: Scenario, track: Track) -> int:
+    """The run's period count, refused (InputError) beyond ``hilbench.limits.PERIODS``
+    before anything is built or written (a speed of 1e-6 km/h asks for 1e11 periods)."""
+    n = max_steps(scn, track)
+    PERIODS.check(
+        n,
+        "periods of the run",
+        "or set duration_s, raise speed_kmh or ts_s"
+        if scn.duration_s is None
+        else "or shorten duration_s or raise ts_s",
+    )
+    return n
+
+
 def max_steps(scn: Scenario, track: Track) -> int:
     """Periods to run: ``duration_s`` if given, else 1.5x the nominal time to reach x_end."""
     if scn.duration_s is not None:
         return max(1, math.ceil(scn.duration_s / scn.ts_s - 1e-9))
-    return math.ceil(1.5 * (track.x_end - track.x_start) / scn.vx_mps / scn.ts_s)
+    periods = 1.5 * (track.x_end - track.x_start) / scn.vx_mps / scn.ts_s
+    return math.ceil(min(periods, float(2**62)))  # 1e-320 km/h: inf periods, still an int
 
 
 def simulate(

@@ -21,8 +21,10 @@ mf4        yes      yes         float           DBC attached to the file
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import io
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -39,7 +41,8 @@ from cantools.database.errors import UnsupportedDatabaseFormatError
 
 from hilbench import __version__
 from hilbench.bus.codec import DEFAULT_DBC
-from hilbench.errors import ConfigError
+from hilbench.errors import ConfigError, InputError
+from hilbench.limits import DBC_MB, open_input
 from hilbench.tools.asc import CanoeAscWriter
 from hilbench.tools.logscan import (
     LogSummary,
@@ -166,6 +169,7 @@ class _Mf4Writer(can.MF4Writer):
 
 def load_names_database(path: str | Path) -> Database:
     """A cantools database for names and decoding (any DBC/ARXML/KCD/SYM; not strict)."""
+    open_input(Path(path), "CAN database", DBC_MB).close()  # regular and bounded: no FIFO hang
     try:
         db = cantools.database.load_file(str(path), strict=False)
     except (OSError, UnsupportedDatabaseFormatError, ValueError) as exc:
@@ -173,6 +177,16 @@ def load_names_database(path: str | Path) -> Database:
     if not isinstance(db, Database):
         raise ConfigError(f"{path}: not a CAN database")
     return db
+
+
+def _check_out_file(out: Path) -> None:
+    """An output file path we can write: not a directory, in an existing directory."""
+    if out.is_dir():
+        raise InputError(f"--out {out}: expected a file, got a directory")
+    if not out.parent.is_dir():
+        raise InputError(f"--out {out}: expected a file in an existing directory")
+    if out.exists() and not out.is_file():
+        raise InputError(f"--out {out}: expected a regular file, got a pipe, device or socket")
 
 
 def default_out_path(log: Path, fmt: ExportFormat, *, decoded: bool = False) -> Path:
@@ -277,28 +291,49 @@ def export_log(
     dbc_path = None if dbc is None else Path(dbc)
     db = None if dbc_path is None else load_names_database(dbc_path)
     summary = scan_log(log)
+    if summary.frames == 0:
+        raise InputError(f"{log}: no frames; expected a candump -L log with at least one frame")
     channels = assign_channels(summary.interfaces, channel_map)
     # ASC/BLF add 1 to an int channel (python-can: interfaces count from 0); MF4 stores it as is.
     offset = 0 if fmt is ExportFormat.MF4 else 1
+    final = out if isinstance(out, Path) else None
+    if final is not None:
+        _check_out_file(final)
+        # written to a temporary sibling and renamed at the end: never a partial file
+        out = final.with_name(f".{final.name}.tmp-{os.getpid()}{final.suffix}")
     try:
         writer, owned = _open_writer(
             fmt, decoded, out, log=log, summary=summary, channels=channels, db=db, dbc=dbc_path
         )
     except OSError as exc:
-        raise ConfigError(f"{out}: cannot write: {exc}") from exc
+        raise InputError(f"{final or out}: cannot write: {exc.strerror or exc}") from exc
     frames = 0
+    ok = stopped = False
     try:
         for msg in iter_log(log):
             if not (fmt is ExportFormat.CSV and decoded):
                 msg.channel = channels.get(interface_of(msg), 1) - offset
             writer.on_message_received(msg)
             frames += 1
-    except OSError as exc:
-        raise ConfigError(f"{out}: cannot write: {exc}") from exc
-    finally:
+        stopped = True
         writer.stop()
         if owned is not None:
             owned.close()
+        ok = True
+    except OSError as exc:
+        raise InputError(f"{final or out}: cannot write: {exc.strerror or exc}") from exc
+    finally:
+        if not stopped:
+            with contextlib.suppress(OSError):
+                writer.stop()
+                if owned is not None:
+                    owned.close()
+        if final is not None and isinstance(out, Path):
+            if ok:
+                os.replace(out, final)
+            else:
+                out.unlink(missing_ok=True)
+    out = final if final is not None else out
     return ExportResult(
         out=out if isinstance(out, Path) else None,
         fmt=fmt,

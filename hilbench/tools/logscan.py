@@ -19,7 +19,7 @@ from pathlib import Path
 import can
 
 from hilbench.bus.log import read_candump_log
-from hilbench.errors import BusError, ConfigError
+from hilbench.errors import ConfigError, InputError
 
 __all__ = [
     "MAX_CHANNEL",
@@ -73,7 +73,7 @@ def iter_log(path: str | Path) -> Iterator[can.Message]:
         except StopIteration:
             return
         except (ValueError, IndexError) as exc:
-            raise BusError(
+            raise InputError(
                 f"{path}: not a candump -L log: bad line after frame {count}: {exc}"
             ) from exc
         count += 1
