@@ -29,7 +29,6 @@ __all__ = [
     "LOG_MB",
     "PERIODS",
     "RUNS",
-    "SWEEP_POINTS",
     "Bound",
     "open_input",
     "read_input",
@@ -73,12 +72,12 @@ class Bound:
 
 #: Periods of one run: 3600 s at Ts = 1 ms, the longest run the scenario model allows.
 PERIODS = Bound("periods", 3_600_000, "HILBENCH_MAX_PERIODS")
-#: Runs of one compare / sweep / tune invocation.
+#: Runs of one compare / sweep / tune invocation (a sweep's grid points are counted from its
+#: axes before any point is built).
 RUNS = Bound("runs", 10_000, "HILBENCH_MAX_RUNS")
-#: Points of a sweep grid (counted from the axes, before any point is built).
-SWEEP_POINTS = Bound("grid points", 10_000, "HILBENCH_MAX_RUNS")
-#: Size of a small input file (delay trace, DBC, checkpoint, results/metrics JSON, vcu.csv), MiB.
-FILE_MB = Bound("MiB", 64, "HILBENCH_MAX_FILE_MB")
+#: Size of a small input file (delay trace, checkpoint, metrics.json, tune.json), MiB: a
+#: 16 MiB trace is ~3 million delays (17 h of commands at 20 ms) and ~0.4 GB parsed.
+FILE_MB = Bound("MiB", 16, "HILBENCH_MAX_FILE_MB")
 #: Size of a CAN database (DBC/ARXML/KCD) file, MiB: cantools parses it whole, slowly.
 DBC_MB = Bound("MiB", 8, "HILBENCH_MAX_DBC_MB")
 #: Size of a candump log (replay, export, watch), MiB.
@@ -182,6 +181,8 @@ def spool_stream(path: Path | None, dest_dir: Path, what: str, bound: Bound = LO
     if path is not None:
         try:
             st = os.stat(path)
+        except FileNotFoundError:
+            raise InputError(f"{path}: expected an existing {what}, got no such file") from None
         except OSError as exc:
             raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
         if stat.S_ISREG(st.st_mode):

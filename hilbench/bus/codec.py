@@ -60,7 +60,7 @@ from hilbench.bus.messages import (
     VehVelocity,
 )
 from hilbench.bus.wrap import s_to_wire_us, unwrap_s, unwrap_seq, unwrap_us, wrap_seq
-from hilbench.errors import BusError
+from hilbench.errors import BusError, InputError
 from hilbench.limits import DBC_MB, open_input
 
 __all__ = [
@@ -230,7 +230,10 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
 
 @lru_cache(maxsize=8)
 def _load(path: str) -> tuple[Database, dict[str, _Frame]]:
-    open_input(Path(path), "DBC file", DBC_MB).close()  # a regular file, bounded: no FIFO hang
+    try:  # a regular file, bounded: no FIFO hang, no 2 GB parse
+        open_input(Path(path), "DBC file", DBC_MB).close()
+    except InputError as exc:
+        raise BusError(f"cannot load the DBC: {exc}") from None
     try:
         db = cantools.database.load_file(path, strict=True)
     except (OSError, UnsupportedDatabaseFormatError, CantoolsError, ValueError, KeyError) as exc:

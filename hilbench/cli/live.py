@@ -30,7 +30,7 @@ from rich.text import Text
 
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
-from hilbench.errors import HilbenchError, ScenarioError
+from hilbench.errors import HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
     from hilbench.nodes.context import BenchContext
@@ -381,6 +381,34 @@ def _follow_live(view: LiveView, idle_s: float | None) -> None:
         return
 
 
+def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> None:
+    """Refuse (InputError) to show figures of a run that is not in RUN_DIR: no log, a log
+    with no decodable period (empty, only foreign or invalid frames), most of the bench's
+    frames failing their E2E checks (a reversed log), or states that are not one per period
+    of the scenario's Ts."""
+    log = run_dir / "bus.log"
+    if not snap.log_exists:
+        raise InputError(f"{log}: expected the run's candump log, got no such file")
+    ours = snap.frames - snap.foreign - snap.malformed
+    if snap.k is None:
+        raise InputError(
+            f"{log}: no decodable period in {snap.frames} frames ({snap.foreign} foreign, "
+            f"{snap.malformed} malformed, {snap.crc_errors} bad CRC); expected a candump log "
+            "of a hilbench run"
+        )
+    if 2 * (snap.crc_errors + snap.counter_errors) > ours:
+        raise InputError(
+            f"{log}: {snap.crc_errors + snap.counter_errors} of {ours} frames of the bench fail "
+            "their CRC or alive-counter check; expected one run's log in its order"
+        )
+    if 2 * monitor.states_off_period > max(1, monitor.states - 1):
+        raise InputError(
+            f"{log}: the log does not match the scenario's ts_s = {snap.ts_s:g} s "
+            f"({monitor.states_off_period} of {monitor.states} states off its periods); give "
+            "the run's own scenario (--scenario)"
+        )
+
+
 @guarded
 def watch(
     run_dir: Annotated[
@@ -422,6 +450,7 @@ def watch(
     live = out_console.is_terminal and not out_console.is_dumb_terminal
     if once or json_out or not live:
         snap = _follow(monitor, until_stop=not once, idle_s=idle_timeout)
+        check_watched(monitor, snap, run_dir)
         if json_out:
             typer.echo(json.dumps(snap.to_dict(), sort_keys=True, indent=2))
         else:

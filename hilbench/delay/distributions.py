@@ -352,12 +352,15 @@ class RayleighDelay(_Clipped):
 
 def load_trace(path: Path) -> FloatArray:
     """Delays from a text file: one value in seconds per line, ``#`` starts a comment."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+    from hilbench.errors import InputError
+    from hilbench.limits import read_text_input
+
+    try:  # a regular file, bounded (a 100 MB trace took 2.3 GB; a FIFO would block)
+        text = read_text_input(path, "delay trace")
+    except InputError as exc:
         raise ScenarioError(
-            str(path), "delay.trace_file", f"expected a readable text file of delays, got {exc}"
-        ) from exc
+            str(path), "delay.trace_file", f"expected a readable text file of delays: {exc}"
+        ) from None
     values: list[float] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         item = line.split("#", 1)[0].strip()

@@ -139,26 +139,32 @@ def check_decoded(stats: BusStats, log: Path, ts: float) -> None:
         )
 
 
-def read_vcu_csv_checked(path: Path) -> list[tuple[int, ControllerInfo]]:
-    """:func:`read_vcu_csv` of a file the user gave: bounded, every row checked; a junk
-    file is an InputError naming the line."""
-    from hilbench.limits import read_text_input
+def read_vcu_csv_checked(path: Path) -> int:
+    """Check a ``vcu.csv`` the user gave (bounded, streamed, every row parsed); the number of
+    rows.  A junk file is an InputError naming the line."""
+    import io
 
-    text = read_text_input(path, "VCU account (vcu.csv)")
-    out: list[tuple[int, ControllerInfo]] = []
-    reader = csv.DictReader(text.splitlines())
-    missing = [c for c in _VCU_COLUMNS if c not in (reader.fieldnames or [])]
-    if missing:
-        raise InputError(
-            f"{path}: expected a vcu.csv with columns {', '.join(_VCU_COLUMNS)}; "
-            f"missing {', '.join(missing)}"
-        )
-    for line, row in enumerate(reader, start=2):
+    from hilbench.limits import LOG_MB, open_input
+
+    rows = 0
+    with io.TextIOWrapper(open_input(path, "VCU account (vcu.csv)", LOG_MB), "utf-8") as fh:
+        reader = csv.DictReader(fh)
         try:
-            out.append(_vcu_row(row))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"{path}: line {line}: expected a vcu.csv row, got {exc}") from None
-    return out
+            names = reader.fieldnames or []
+            missing = [c for c in _VCU_COLUMNS if c not in names]
+            if missing:
+                raise InputError(
+                    f"{path}: expected a vcu.csv with columns {', '.join(_VCU_COLUMNS)}; "
+                    f"missing {', '.join(missing)}"
+                )
+            for row in reader:
+                _vcu_row(row)
+                rows += 1
+        except (KeyError, TypeError, ValueError, csv.Error) as exc:
+            raise InputError(
+                f"{path}: line {reader.line_num}: expected a vcu.csv row, got {exc}"
+            ) from None
+    return rows
 
 
 _VCU_COLUMNS = ("k", "np", "nc", "delay_bound", "tau_est", "failed", "solve_ms")

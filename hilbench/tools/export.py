@@ -169,7 +169,10 @@ class _Mf4Writer(can.MF4Writer):
 
 def load_names_database(path: str | Path) -> Database:
     """A cantools database for names and decoding (any DBC/ARXML/KCD/SYM; not strict)."""
-    open_input(Path(path), "CAN database", DBC_MB).close()  # regular and bounded: no FIFO hang
+    try:  # a regular file, bounded: no FIFO hang, no 2 GB parse
+        open_input(Path(path), "CAN database", DBC_MB).close()
+    except InputError as exc:
+        raise InputError(f"cannot load the database: {exc}") from None
     try:
         db = cantools.database.load_file(str(path), strict=False)
     except (OSError, UnsupportedDatabaseFormatError, ValueError) as exc:

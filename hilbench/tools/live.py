@@ -284,6 +284,11 @@ class LiveMonitor:
         self._guards = StreamGuards()
         self._states = StateAssembler()
         self._k: int | None = None
+        self.states = 0
+        """Vehicle-state samples seen."""
+        self.states_off_period = 0
+        """Of those, samples off the scenario's Ts grid, in the previous one's period, two
+        periods on, or older than the previous one (a Ts mismatch or a reversed log)."""
         self._t: float | None = None
         self._x: float | None = None
         self._vx: float | None = None
@@ -371,7 +376,17 @@ class LiveMonitor:
     def _message(self, msg: BusMessage) -> None:
         st = self._states.add(msg)
         if st is not None:
-            self._k = round(st.t / self.scenario.ts_s)
+            x = st.t / self.scenario.ts_s
+            k = round(x)
+            self.states += 1
+            prev_t, prev_k = self._t, self._k
+            if (
+                abs(x - k) > 0.05
+                or (prev_t is not None and st.t < prev_t)
+                or (prev_k is not None and k in (prev_k, prev_k + 2))
+            ):
+                self.states_off_period += 1  # not one state per period of the scenario's Ts
+            self._k = k
             self._t, self._x, self._vx = st.t, st.x, st.vx
             ey = float(self.track.y(st.x)) - st.y
             if math.isfinite(ey):

@@ -68,4 +68,5 @@ def test_export_command(bench_log: Path, tmp_path: Path) -> None:
     res = runner.invoke(app, ["export", str(bench_log), "--to", "blf", "-o", "-"])
     assert res.exit_code == 2 and "binary" in res.output
     res = runner.invoke(app, ["export", str(tmp_path / "none.log"), "--to", "asc"])
-    assert res.exit_code == 1 and "cannot read candump log" in res.output
+    # a log the user names that is not there is the user's fault (docs/faults.md, exit codes)
+    assert res.exit_code == 2 and "no such file" in res.output

@@ -9,7 +9,7 @@ from pathlib import Path
 import can
 import pytest
 
-from hilbench.errors import BusError, ConfigError
+from hilbench.errors import ConfigError, InputError
 from hilbench.tools import (
     CanoeAscWriter,
     asc_date,
@@ -117,7 +117,7 @@ def test_export_errors(bench_log: Path, tmp_path: Path) -> None:
         export_log(bench_log, "asc", tmp_path / "x.asc", dbc=tmp_path / "missing.dbc")
     bad = tmp_path / "bad.log"
     bad.write_text("(1700000000.000000) vcan0 123#11\n(1700000000.000001) vcan0 123#ZZ\n")
-    with pytest.raises(BusError, match="bad line after frame 1"):
+    with pytest.raises(InputError, match="line 2: expected hex data"):
         export_log(bad, "asc", tmp_path / "bad.asc")
 
 
