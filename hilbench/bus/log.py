@@ -189,9 +189,7 @@ def check_candump_line(line: str) -> str | None:
             if rest and (len(rest) != 1 or rest not in "012345678"):
                 return f"expected R or R0..R8 for a remote frame, got {body!r}"
             return None
-        data, _, dlc = body.partition("_")
-        if dlc and (len(dlc) != 1 or _HEX.fullmatch(dlc) is None or len(data) != 16):
-            return f"expected an 8-byte frame before a _DLC suffix, got {body!r}"
+        data = body  # (no candump "_DLC" suffix: python-can's reader cannot read it)
         what = "classic CAN"
     if _HEX.fullmatch(data) is None:
         return f"expected hex data, got {data!r}"

@@ -439,7 +439,7 @@ LINES: list[tuple[str, str, str]] = [
     ("remote-dlc-9", "(1700000000.000000) vcan0 123#R9", "remote frame"),
     ("text", "hello world", "expected '(SECONDS.MICROSECONDS)"),
     ("binary", "\x00\x01\x02garbage", "expected '(SECONDS.MICROSECONDS)"),
-    ("bad-dlc-suffix", "(1700000000.000000) vcan0 123#0011_C", "_DLC suffix"),
+    ("dlc-suffix", "(1700000000.000000) vcan0 123#0011223344556677_C", "expected hex data"),
 ]
 
 
@@ -971,3 +971,61 @@ def test_scenario_dbc_fifo_and_size(w: dict[str, Path], monkeypatch: pytest.Monk
 
 def test_schema_out_that_is_a_directory(w: dict[str, Path]) -> None:
     check(Case(["schema", "-o", str(w["t"])], "cannot write"))
+
+
+# ------------------------------------------------------------------- memory, shown flat
+def _sparse(path: Path, mib: int) -> Path:
+    with path.open("wb") as fh:  # a sparse file: no disk, but its size is what a reader sees
+        fh.truncate(mib << 20)
+    return path
+
+
+@pytest.mark.timeout(120)
+def test_memory_stays_flat_for_inputs_that_would_blow_up(w: dict[str, Path]) -> None:
+    """Before the bounds: a 100 MB delay trace took 2.3 GB, ``compare --seeds 1e9`` built 1e10
+    tasks, a 1e12-point sweep grid was built point by point.  Now each is refused before the
+    work, with the Python heap peak (tracemalloc) under 64 MiB for all of them together."""
+    import tracemalloc
+
+    d = w["t"] / "s"
+    d.mkdir(parents=True, exist_ok=True)
+    _sparse(d / "trace.txt", 100)
+    _sparse(d / "huge.dbc", 100)
+    log = _sparse(w["t"] / "huge.log", 3000)  # 3 GB > the 2 GiB log bound
+    shutil.copy(w["bench"] / "scenario.yaml", w["t"] / "scenario.yaml")
+    grid = "grid:\n" + "".join(
+        f"  {k}: [{', '.join(str(1000 + i) for i in range(1000))}]\n"
+        for k in ("controller.q_y", "controller.q_yaw", "controller.rho", "controller.r_du")
+    )
+    sweep = _sweep(w, grid)  # 1e12 points
+    cases = [
+        Case(
+            ["sim", str(_yaml_at(w, _base_yaml(delay="{kind: trace, trace_file: trace.txt}")))],
+            "exceeds the bound of 16 MiB",
+        ),
+        Case(["compare", str(w["scn"]), "--seeds", "1000000000", "-q"], "HILBENCH_MAX_RUNS"),
+        Case(["sweep", str(sweep), "-q"], "1,000,000,000,000"),
+        Case(["replay", str(log), "-q"], "HILBENCH_MAX_LOG_MB"),
+        Case(["export", str(log), "--to", "csv", "-o", str(w["t"] / "x.csv")], "2048 MiB"),
+        Case(
+            [
+                "export",
+                str(w["runlog"]),
+                "--to",
+                "asc",
+                "-o",
+                str(w["t"] / "y.asc"),
+                "--dbc",
+                str(d / "huge.dbc"),
+            ],
+            "HILBENCH_MAX_DBC_MB",
+        ),
+    ]
+    tracemalloc.start()
+    try:
+        for case in cases:
+            check(case)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 64 << 20, f"peak {peak / 2**20:.1f} MiB"
