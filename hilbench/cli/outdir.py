@@ -14,6 +14,11 @@ the end, so the target never mixes the files of two runs:
   run's own record (``keep``: metrics.json of a partial bench run says ``"complete": false``
   and why); otherwise it is deleted, and the target is left as it was.
 
+``hilbench run`` writes in place instead (``in_place``): ``hilbench watch`` and ``tail -f``
+follow its ``bus.log`` while it runs, so the directory is made fresh at the target first (an
+earlier run is moved aside and deleted, with ``--force``), and deleted again if the run fails
+before it wrote its partial metrics.json.
+
 Default directory names come from the scenario's ``name``, which is free text: :func:`run_name`
 makes it one harmless path component.  Light at import time (standard library only).
 """
@@ -121,6 +126,21 @@ def _make_sibling(final: Path) -> Path:
     return tmp
 
 
+def _fresh_in_place(final: Path, replace: bool, keep: tuple[str, ...]) -> Iterator[Path]:
+    tmp = _make_sibling(final)  # checks that the parent can be written
+    if replace and final.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+        os.rename(final, old / "run")
+        shutil.rmtree(old, ignore_errors=True)
+    os.rename(tmp, final)
+    try:
+        yield final
+    except BaseException:
+        if not any((final / k).exists() for k in keep):
+            shutil.rmtree(final, ignore_errors=True)
+        raise
+
+
 def _place(tmp: Path, final: Path, replace: bool) -> None:
     if replace and final.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
@@ -133,11 +153,24 @@ def _place(tmp: Path, final: Path, replace: bool) -> None:
 
 @contextmanager
 def staged(
-    final: Path, *, force: bool = False, keep: tuple[str, ...] = ("metrics.json",)
+    final: Path,
+    *,
+    force: bool = False,
+    keep: tuple[str, ...] = ("metrics.json",),
+    in_place: bool = False,
 ) -> Iterator[Path]:
     """Check ``final``, yield a fresh temporary sibling to write the run into, and rename it
-    to ``final`` when the block ends (see the module docstring for failures)."""
+    to ``final`` when the block ends (see the module docstring for failures).
+
+    ``in_place`` (``hilbench run``, whose log ``hilbench watch`` follows while it is written):
+    the run is written into ``final`` itself, made fresh -- an empty directory, or the old
+    run moved aside and deleted first (``--force``) -- so it still never mixes two runs; on
+    a failure without ``keep`` files it is deleted.
+    """
     replace = _check_target(final, force)
+    if in_place:
+        yield from _fresh_in_place(final, replace, keep)
+        return
     tmp = _make_sibling(final)
     try:
         yield tmp

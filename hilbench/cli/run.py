@@ -73,7 +73,7 @@ def run(
     iface = resolve_interface(iface, channel, announce)
     base_dir = scenario.parent
     preflight(scn, iface, channel, base_dir)
-    with staged(out_dir, force=force) as stage:
+    with staged(out_dir, force=force, in_place=True) as stage:  # watch follows its bus.log
         bench = partial(
             run_bench, scn, out_dir=stage, base_dir=base_dir, interface=iface, channel=channel
         )
