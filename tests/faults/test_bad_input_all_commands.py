@@ -370,19 +370,19 @@ def test_crash_mid_run_leaves_the_old_run_whole(
 ) -> None:
     """A run that fails after it started writing leaves no half-new directory: the target
     keeps the earlier run (complete: true is true of every file in it)."""
-    import hilbench.sim.runner as runner_mod
     from hilbench.errors import HilbenchError
+    from hilbench.sim.record import RunRecorder, StepRecord
 
-    real = runner_mod.RunRecorder.add
+    real = RunRecorder.add
     calls = {"n": 0}
 
-    def boom(self: object, rec: object) -> None:
+    def boom(self: RunRecorder, rec: StepRecord) -> None:
         calls["n"] += 1
         if calls["n"] == 5:
             raise HilbenchError("disk on fire")
-        real(self, rec)  # type: ignore[arg-type]
+        real(self, rec)
 
-    monkeypatch.setattr(runner_mod.RunRecorder, "add", boom)
+    monkeypatch.setattr(RunRecorder, "add", boom)
     out = w["t"] / "old"
     shutil.copytree(w["sim"], out)
     args = ["sim", str(w["scn"]), "-o", str(out), "-q", "--force"]
@@ -861,7 +861,7 @@ def test_tune_checkpoints_that_parse_but_lack_state(
     mutate: Callable[[dict[str, object]], object],
     phrase: str,
 ) -> None:
-    ck = _ckpt(w, mutate(json.loads(json.dumps(real_checkpoint))))  # type: ignore[arg-type]
+    ck = _ckpt(w, mutate(json.loads(json.dumps(real_checkpoint))))
     check(Case(_resume(w, ck), phrase, absent=[ck.parent / "out"]))
 
 
@@ -885,7 +885,7 @@ def test_tune_bad_settings(w: dict[str, Path], case: str, extra: list[str], phra
 
 
 # ----------------------------------------------------------------------------- report
-REPORTS: list[tuple[str, str, str | bytes, str]] = [
+REPORTS: list[tuple[str, str, str | bytes | None, str]] = [
     ("metrics-truncated", "metrics.json", '{"complete": tr', "expected valid JSON"),
     ("metrics-list", "metrics.json", "[]", "expected a JSON object"),
     ("metrics-empty", "metrics.json", "", "expected valid JSON"),

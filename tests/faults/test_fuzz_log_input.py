@@ -156,7 +156,7 @@ def test_a_line_the_checker_accepts_is_one_python_can_reads(line: str) -> None:
 
     if "\n" in line or "\r" in line or check_candump_line(line) is not None:
         return
-    with CanutilsLogReader(io.StringIO(line + "\n")) as reader:  # type: ignore[arg-type]
+    with CanutilsLogReader(io.StringIO(line + "\n")) as reader:
         frames = list(reader)
     assert len(frames) == 1
     msg = frames[0]
