@@ -1028,4 +1028,5 @@ def test_memory_stays_flat_for_inputs_that_would_blow_up(w: dict[str, Path]) -> 
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
+    print(f"python heap peak over the six refusals: {peak / 2**20:.1f} MiB")
     assert peak < 64 << 20, f"peak {peak / 2**20:.1f} MiB"
