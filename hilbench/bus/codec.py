@@ -61,6 +61,7 @@ from hilbench.bus.messages import (
 )
 from hilbench.bus.wrap import s_to_wire_us, unwrap_s, unwrap_seq, unwrap_us, wrap_seq
 from hilbench.errors import BusError
+from hilbench.resources import DEFAULT_DBC
 
 __all__ = [
     "DEFAULT_DBC",
@@ -73,7 +74,6 @@ __all__ = [
     "wrap_seq",
 ]
 
-DEFAULT_DBC = Path(__file__).resolve().parents[2] / "dbc" / "hilbench.dbc"
 
 #: Gateway forwards: source frame -> forwarded frame (payload bytes identical).
 FORWARDS: dict[str, str] = {"VCU_TargetAngle": "SBW_TargetAngle"}

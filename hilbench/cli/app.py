@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from hilbench import __version__
-from hilbench.cli.common import LightGroup
+from hilbench.cli.common import FlagCommand, LightGroup
 from hilbench.cli.compare import compare
 from hilbench.cli.export import export
 from hilbench.cli.live import watch
@@ -15,6 +15,7 @@ from hilbench.cli.node import node
 from hilbench.cli.replay import replay
 from hilbench.cli.report import report
 from hilbench.cli.run import run
+from hilbench.cli.scenarios import scenarios
 from hilbench.cli.schema import schema
 from hilbench.cli.sim import sim
 from hilbench.cli.sweep import sweep
@@ -49,18 +50,19 @@ def _root(
     """hilbench: reproduce Luan et al. (IEEE TVT 2020) on a CAN bench."""
 
 
-app.command("sim")(sim)
-app.command("compare")(compare)
-app.command("sweep")(sweep)
-app.command("tune")(tune)
-app.command("report")(report)
-app.command("run")(run)
-app.command("watch")(watch)
-app.command("node")(node)
-app.command("replay")(replay)
+app.command("sim", cls=FlagCommand)(sim)
+app.command("compare", cls=FlagCommand)(compare)
+app.command("sweep", cls=FlagCommand)(sweep)
+app.command("tune", cls=FlagCommand)(tune)
+app.command("report", cls=FlagCommand)(report)
+app.command("run", cls=FlagCommand)(run)
+app.command("watch", cls=FlagCommand)(watch)
+app.command("node", cls=FlagCommand)(node)
+app.command("replay", cls=FlagCommand)(replay)
 app.add_typer(vcan_app, name="vcan")
-app.command("export")(export)
-app.command("schema")(schema)
+app.command("export", cls=FlagCommand)(export)
+app.command("schema", cls=FlagCommand)(schema)
+app.command("scenarios", cls=FlagCommand)(scenarios)
 
 
 def main() -> None:

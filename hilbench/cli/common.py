@@ -18,27 +18,36 @@ from collections.abc import Callable
 from enum import StrEnum
 from functools import wraps
 from pathlib import Path
-from typing import Annotated, ParamSpec, TypeVar
+from typing import Annotated, Any, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
-from typer.core import TyperGroup
+from rich.markup import escape
+from typer.core import TyperCommand, TyperGroup
 
 from hilbench.errors import ConfigError, HilbenchError
+from hilbench.resources import DEFAULT_DBC
 
 __all__ = [
     "DEFAULT_DBC",
     "NODE_ROLES",
+    "PLOTS_HINT",
     "ExportTarget",
+    "FlagCommand",
     "JsonOpt",
     "LightGroup",
     "OutOpt",
     "QuietOpt",
     "ScenarioArg",
     "SeedOpt",
+    "SetOpt",
+    "build_report",
     "console",
     "err_console",
     "guarded",
+    "out_help",
+    "parse_sets",
+    "seed_and_sets",
 ]
 
 console = Console()
@@ -46,10 +55,6 @@ err_console = Console(stderr=True)
 
 #: Bench node roles, in start order (mirror of ``hilbench.nodes.context.ROLES``).
 NODE_ROLES: tuple[str, ...] = ("recorder", "vcu", "gateway", "plant")
-
-#: The bench's CAN database (mirror of ``hilbench.bus.codec.DEFAULT_DBC``; this file is at the
-#: same depth, ``hilbench/<pkg>/<module>.py``).
-DEFAULT_DBC = Path(__file__).resolve().parents[2] / "dbc" / "hilbench.dbc"
 
 
 class ExportTarget(StrEnum):
@@ -85,6 +90,25 @@ class LightGroup(TyperGroup):
                 param.default = False
         return super().parse_args(ctx, args)
 
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        _hide_flag_types(self.get_params(ctx))
+        super().format_help(ctx, formatter)
+
+
+def _hide_flag_types(params: list[Any]) -> None:
+    for param in params:
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+
+
+class FlagCommand(TyperCommand):
+    """A typer command whose help shows no ``<bool>`` type beside a flag (``--json``): a flag
+    takes no value, and the parser rejects ``--json true``; the placeholder misled."""
+
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        _hide_flag_types(self.get_params(ctx))
+        super().format_help(ctx, formatter)
+
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -92,12 +116,62 @@ R = TypeVar("R")
 ScenarioArg = Annotated[
     Path, typer.Argument(help="Scenario YAML file.", show_default=False, metavar="SCENARIO")
 ]
+
+
+def out_help(default: str) -> str:
+    """The ``--out`` help of a command whose default directory is ``default``."""
+    return f"Output directory (default: {default}, <name> from the scenario)."
+
+
 OutOpt = Annotated[
-    Path | None, typer.Option("--out", "-o", help="Run directory (default: runs/<name>-<seed>).")
+    Path | None,
+    typer.Option("--out", "-o", help="Output directory (default: runs/<name>-run-<seed>)."),
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="PATH=VALUE",
+        help="Override one scenario field, e.g. --set delay.peak_ts=2 (YAML value; repeatable).",
+        show_default=False,
+    ),
 ]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Override the scenario's seed.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print metrics.json to stdout instead.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress or tables.")]
+
+
+def parse_sets(sets: list[str] | None) -> dict[str, object]:
+    """``--set PATH=VALUE`` options as an override mapping (later wins), parsed as the loader
+    parses them (:func:`hilbench.scenario.parse_override`; a bad one is a ScenarioError)."""
+    if not sets:
+        return {}
+    from hilbench.scenario.load import parse_override
+
+    return dict(parse_override(text) for text in sets)
+
+
+def seed_and_sets(seed: int | None, sets: dict[str, object]) -> dict[str, object]:
+    """The loader's overrides: the ``--set`` ones, then ``--seed`` (which wins over a --set)."""
+    return {**sets, **({} if seed is None else {"seed": seed})}
+
+
+#: The one line a command prints when matplotlib (the ``plots`` extra) is missing.
+PLOTS_HINT = "figures and report.html need matplotlib: pip install 'hilbench[plots]'"
+
+
+def build_report(kind: str, *args: object, **kwargs: object) -> Path | None:
+    """``hilbench.report.build_<kind>_report(*args, **kwargs)``, or None and one line on stderr
+    saying which extra brings figures when matplotlib is not installed (results stay written)."""
+    try:
+        import hilbench.report as rep
+    except ImportError as exc:
+        if (exc.name or "").split(".")[0] != "matplotlib":
+            raise
+        err_console.print(f"note: no report: {PLOTS_HINT}", markup=False, highlight=False)
+        return None
+    fn: Callable[..., Path] = getattr(rep, f"build_{kind}_report")
+    return fn(*args, **kwargs)
 
 
 def guarded(fn: Callable[P, R]) -> Callable[P, R]:
@@ -108,10 +182,14 @@ def guarded(fn: Callable[P, R]) -> Callable[P, R]:
         try:
             return fn(*args, **kwargs)
         except ConfigError as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            err_console.print(
+                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
+            )
             raise typer.Exit(2) from None
         except HilbenchError as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            err_console.print(
+                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
+            )
             raise typer.Exit(1) from None
         except KeyboardInterrupt:
             err_console.print("[yellow]interrupted[/]")

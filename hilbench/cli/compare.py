@@ -9,7 +9,17 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.common import (
+    QuietOpt,
+    ScenarioArg,
+    SetOpt,
+    build_report,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+)
+from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
     from rich.progress import Progress
@@ -153,7 +163,10 @@ def compare(
     ] = None,
     workers: WorkersOpt = None,
     executor: ExecutorOpt = "local",
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/<name>-compare"))
+    ] = None,
+    set_: SetOpt = None,
     bus: Annotated[
         str | None,
         typer.Option("--bus", help="Run on the bench over this bus (virtual, socketcan, ...)."),
@@ -167,9 +180,20 @@ def compare(
     from hilbench.experiments.matrix import CompareMatrix
     from hilbench.experiments.tasks import run_function
     from hilbench.scenario import load_scenario
+    from hilbench.scenario.load import format_override
 
     run_fn = run_function(bus)
-    scn = load_scenario(scenario)
+    sets = parse_sets(set_)
+    axes = {
+        "controller.kind": "--controllers",
+        "delay.kind": "--distributions",
+        "delay.peak_ts": "--peaks",
+        "seed": "--base-seed",
+    }
+    for path in sets:
+        if path in axes:
+            raise ConfigError(f"--set {path}: compare varies it; use {axes[path]}")
+    scn = load_scenario(scenario, overrides=sets)
     matrix = CompareMatrix.from_options(
         controllers=controllers,
         distributions=distributions,
@@ -178,7 +202,7 @@ def compare(
         base_seed=scn.seed if base_seed is None else base_seed,
     )
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-compare"
-    plan = plan_compare(scenario, matrix, out_dir, bus=bus)
+    plan = plan_compare(scenario, matrix, out_dir, bus=bus, base_overrides=tuple(sets.items()))
     with make_executor(executor, workers) as ex:
         if not quiet:
             console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
@@ -192,14 +216,14 @@ def compare(
                 run_fn=run_fn,
                 plan=plan,
                 on_record=_on_record(bar, tid),
+                sets=[format_override(k, v) for k, v in sets.items()],
             )
-    from hilbench.report import build_compare_report
-
-    report = build_compare_report(
-        result.document(), out_dir, formats=("png", "svg") if svg else ("png",)
+    report = build_report(
+        "compare", result.document(), out_dir, formats=("png", "svg") if svg else ("png",)
     )
     if not quiet:
         for t in compare_tables(result.table, matrix.baseline):
             console.print(t)
     console.print(f"results: [bold]{out_dir / 'results.json'}[/], {out_dir / 'results.csv'}")
-    console.print(f"report: [bold]{report}[/]")
+    if report is not None:
+        console.print(f"report: [bold]{report}[/]")

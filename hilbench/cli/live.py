@@ -30,7 +30,7 @@ from rich.text import Text
 
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
-from hilbench.errors import HilbenchError, ScenarioError
+from hilbench.errors import ConfigError, HilbenchError, ScenarioError
 
 if TYPE_CHECKING:
     from hilbench.nodes.context import BenchContext
@@ -384,7 +384,12 @@ def _follow_live(view: LiveView, idle_s: float | None) -> None:
 @guarded
 def watch(
     run_dir: Annotated[
-        Path, typer.Argument(help="Run directory (bus.log, vcu.csv, scenario.yaml).")
+        Path,
+        typer.Argument(
+            help="Run directory (bus.log, vcu.csv, scenario.yaml).",
+            metavar="RUN_DIR",
+            show_default=False,
+        ),
     ],
     *,
     scenario: Annotated[
@@ -414,6 +419,8 @@ def watch(
     from hilbench.sim.runner import build_codec
     from hilbench.tools.live import LiveMonitor
 
+    if not run_dir.is_dir():
+        raise ConfigError(f"{run_dir}: no such run directory (expected a run's --out directory)")
     scn_path = scenario if scenario is not None else run_dir / "scenario.yaml"
     if not scn_path.is_file():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")

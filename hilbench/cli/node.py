@@ -25,7 +25,12 @@ ChannelOpt = Annotated[str, typer.Option("--channel", "-c", help="CAN channel (v
 
 @guarded
 def node(
-    role: Annotated[str, typer.Argument(help=f"One of: {', '.join(NODE_ROLES)}.")],
+    role: Annotated[
+        str,
+        typer.Argument(
+            help=f"One of: {', '.join(NODE_ROLES)}.", metavar="ROLE", show_default=False
+        ),
+    ],
     scenario: ScenarioArg,
     *,
     interface: InterfaceOpt = "auto",

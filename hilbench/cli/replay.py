@@ -10,14 +10,19 @@ import typer
 
 from hilbench.cli.common import JsonOpt, QuietOpt, console, guarded
 from hilbench.cli.sim import metrics_table
-from hilbench.errors import ScenarioError
+from hilbench.errors import ConfigError, ScenarioError
 
 __all__ = ["replay"]
 
 
 @guarded
 def replay(
-    log: Annotated[Path, typer.Argument(help="candump -L log (bus.log, or candump's own).")],
+    log: Annotated[
+        Path,
+        typer.Argument(
+            help="candump -L log (bus.log, or candump's own).", metavar="LOG", show_default=False
+        ),
+    ],
     *,
     scenario: Annotated[
         Path | None,
@@ -45,11 +50,13 @@ def replay(
     from hilbench.nodes.finalize import decode_run
     from hilbench.scenario import load_scenario
 
+    if not log.exists():
+        raise ConfigError(f"{log}: no such log (expected a candump -L file, e.g. RUN/bus.log)")
+    if not log.is_file():
+        raise ConfigError(f"{log}: expected a candump -L log file, got a directory")
     scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"
     if not scn_path.exists():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")
-    if not log.is_file():
-        raise ScenarioError(str(log), "", "expected a candump -L log file")
     scn = load_scenario(scn_path)
     out_dir = out if out is not None else log.parent / "replay"
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,18 @@ from pathlib import Path
 
 import typer
 
-from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.cli.common import (
+    JsonOpt,
+    OutOpt,
+    QuietOpt,
+    ScenarioArg,
+    SeedOpt,
+    SetOpt,
+    console,
+    guarded,
+    parse_sets,
+    seed_and_sets,
+)
 from hilbench.cli.live import live_view
 from hilbench.cli.node import ChannelOpt, InterfaceOpt
 from hilbench.cli.sim import metrics_table
@@ -22,6 +33,7 @@ def run(
     *,
     out: OutOpt = None,
     seed: SeedOpt = None,
+    set_: SetOpt = None,
     interface: InterfaceOpt = "auto",
     channel: ChannelOpt = "vcan0",
     json_out: JsonOpt = False,
@@ -39,8 +51,8 @@ def run(
     from hilbench.sim.runner import build_codec
     from hilbench.tools.live import LiveMonitor
 
-    overrides: dict[str, object] = {} if seed is None else {"seed": seed}
-    scn = load_scenario(scenario, overrides=overrides)
+    sets = parse_sets(set_)
+    scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     iface = scn.bus.interface if interface == "auto" else interface
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-run-{scn.seed}"
     show = not (quiet or json_out)
@@ -60,7 +72,13 @@ def run(
     iface = resolve_interface(iface, channel, announce)
     base_dir = scenario.parent
     bench = partial(
-        run_bench, scn, out_dir=out_dir, base_dir=base_dir, interface=iface, channel=channel
+        run_bench,
+        scn,
+        out_dir=out_dir,
+        base_dir=base_dir,
+        interface=iface,
+        channel=channel,
+        set_by=sets,
     )
     if not show:
         res = bench(announce=announce)

@@ -4,11 +4,22 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import JsonOpt, OutOpt, QuietOpt, ScenarioArg, SeedOpt, console, guarded
+from hilbench.cli.common import (
+    JsonOpt,
+    QuietOpt,
+    ScenarioArg,
+    SeedOpt,
+    SetOpt,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+    seed_and_sets,
+)
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -58,8 +69,11 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
 def sim(
     scenario: ScenarioArg,
     *,
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/<name>-sim-<seed>"))
+    ] = None,
     seed: SeedOpt = None,
+    set_: SetOpt = None,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
     reproducible: bool = typer.Option(
@@ -79,8 +93,8 @@ def sim(
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import simulate
 
-    overrides = {} if seed is None else {"seed": seed}
-    scn = load_scenario(scenario, overrides=overrides)
+    sets = parse_sets(set_)
+    scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-sim-{scn.seed}"
     show = not (quiet or json_out)
     with Progress(
@@ -104,6 +118,7 @@ def sim(
             include_timing=not reproducible,
             bus_quantisation=bus_quantisation,
             progress=tick,
+            set_by=sets,
         )
     if json_out:
         typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))

@@ -7,8 +7,17 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, console, guarded
+from hilbench.cli.common import (
+    QuietOpt,
+    SetOpt,
+    build_report,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+)
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
+from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -56,10 +65,13 @@ def sweep_table(res: SweepResult) -> Table:
 @guarded
 def sweep(
     sweep_file: Annotated[
-        Path, typer.Argument(help="Sweep YAML file.", metavar="SWEEP.yaml", show_default=False)
+        Path, typer.Argument(help="Sweep YAML file.", metavar="SWEEP_FILE", show_default=False)
     ],
     *,
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/sweep-<name>"))
+    ] = None,
+    set_: SetOpt = None,
     workers: WorkersOpt = None,
     executor: ExecutorOpt = "local",
     traces: Annotated[
@@ -75,6 +87,13 @@ def sweep(
     from hilbench.experiments.tasks import run_sim_task
 
     spec = load_sweep(sweep_file)
+    sets = parse_sets(set_)
+    if sets:
+        swept = {*spec.swept(), *spec.link}
+        for path in sets:
+            if path in swept:
+                raise ConfigError(f"--set {path}: {sweep_file} sweeps it")
+        spec = spec.model_copy(update={"overrides": {**spec.overrides, **sets}})
     name = spec.name or sweep_file.stem
     out_dir = out if out is not None else Path("runs") / f"sweep-{name}"
     runs = expand_sweep(spec, sweep_file, runs_dir=(out_dir / "runs") if traces else None)
@@ -97,9 +116,9 @@ def sweep(
                 on_record=tick,
             )
     from hilbench.experiments.results import load_results
-    from hilbench.report import build_sweep_report
 
-    report = build_sweep_report(
+    report = build_report(
+        "sweep",
         load_results(out_dir / "results.json"),
         out_dir,
         formats=("png", "svg") if svg else ("png",),
@@ -107,4 +126,5 @@ def sweep(
     if not quiet:
         console.print(sweep_table(res))
     console.print(f"results: [bold]{out_dir / 'results.csv'}[/], {out_dir / 'results.json'}")
-    console.print(f"report: [bold]{report}[/]")
+    if report is not None:
+        console.print(f"report: [bold]{report}[/]")

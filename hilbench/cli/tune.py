@@ -8,7 +8,16 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.common import (
+    QuietOpt,
+    ScenarioArg,
+    SetOpt,
+    build_report,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+)
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
 from hilbench.errors import ConfigError
 
@@ -74,7 +83,10 @@ def tune(
     pso_seed: Annotated[int, typer.Option("--pso-seed", help="Seed of the swarm.")] = 0,
     workers: WorkersOpt = None,
     executor: ExecutorOpt = "local",
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/<name>-tune"))
+    ] = None,
+    set_: SetOpt = None,
     svg: SvgOpt = True,
     quiet: QuietOpt = False,
 ) -> None:
@@ -86,8 +98,14 @@ def tune(
     from hilbench.experiments.tune import COEFFS, TuneSettings, run_tune, tuned_yaml
     from hilbench.metrics import round_floats
     from hilbench.scenario import load_scenario
+    from hilbench.scenario.load import format_override
 
-    scn = load_scenario(scenario)
+    sets = parse_sets(set_)
+    tuned_paths = ("seed", "controller.kind", *(f"controller.horizon.{k}" for k in COEFFS))
+    for path in sets:
+        if path in tuned_paths:
+            raise ConfigError(f"--set {path}: tune sets it (use --controller / the scenario)")
+    scn = load_scenario(scenario, overrides=sets)
     kind = controller or scn.controller.kind
     if time_mode not in ("np", "wall"):
         raise ConfigError(f"--time: expected 'np' or 'wall', got {time_mode!r}")
@@ -100,6 +118,7 @@ def tune(
         time_weight=time_weight,
         error_weight=error_weight,
         np_budget=np_budget,
+        overrides=tuple(sets.items()),
     )
     pso = _pso(paper, iterations, particles, pso_seed)
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-tune"
@@ -146,6 +165,7 @@ def tune(
         "kind": "hilbench.tune",
         "scenario": str(scenario),
         "settings": note,
+        "set": [format_override(k, v) for k, v in sets.items()],
         "best": res.best,
         "fitness": res.fitness,
         "reference": res.reference,
@@ -154,9 +174,7 @@ def tune(
     (out_dir / "tune.json").write_text(
         json.dumps(round_floats(doc), indent=1, sort_keys=True) + "\n", encoding="utf-8"
     )
-    from hilbench.report import build_tune_report
-
-    report = build_tune_report(doc, out_dir, formats=("png", "svg") if svg else ("png",))
+    report = build_report("tune", doc, out_dir, formats=("png", "svg") if svg else ("png",))
     if not quiet:
         t = Table(title="tuned Eq. 8 coefficients", header_style="bold")
         t.add_column("coefficient")
@@ -167,4 +185,5 @@ def tune(
         t.caption = f"fitness {res.fitness:.6g} (start = 1.0)"
         console.print(t)
     console.print(f"tuned: [bold]{tuned}[/]")
-    console.print(f"report: [bold]{report}[/]")
+    if report is not None:
+        console.print(f"report: [bold]{report}[/]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from hilbench.cli.common import LightGroup, console, err_console
+from hilbench.cli.common import FlagCommand, LightGroup, console, err_console
 from hilbench.cli.node import ChannelOpt
 
 __all__ = ["vcan_app"]
@@ -16,7 +16,7 @@ vcan_app = typer.Typer(
 )
 
 
-@vcan_app.command("up")
+@vcan_app.command("up", cls=FlagCommand)
 def up(*, channel: ChannelOpt = "vcan0") -> None:
     """Create CHANNEL (type vcan, CAN FD mtu 72) and bring it up; say why not when refused."""
     from hilbench.bus.netns import vcan_up

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +11,7 @@ from hilbench.experiments.executors import Executor, run_tasks
 from hilbench.experiments.matrix import CompareMatrix, MatrixRun, expand_matrix
 from hilbench.experiments.results import markdown_table, write_csv, write_json
 from hilbench.experiments.stats import aggregate
-from hilbench.experiments.tasks import RunFunction, RunRecord, validate_task
+from hilbench.experiments.tasks import Override, RunFunction, RunRecord, validate_task
 
 __all__ = ["LABEL_COLUMNS", "CompareResult", "plan_compare", "run_compare"]
 
@@ -28,6 +28,7 @@ class CompareResult:
     table: list[dict[str, object]]
     out_dir: Path
     executor: str
+    sets: tuple[str, ...] = ()
 
     def document(self) -> dict[str, object]:
         return {
@@ -37,6 +38,7 @@ class CompareResult:
                 "scenario": self.scenario,
                 "matrix": self.matrix.as_dict(),
                 "executor": self.executor,
+                "set": list(self.sets),
                 "statistics": (
                     "value: mean over seeds with a two-sided 95 % Student-t interval; "
                     "pct: % change vs the baseline paired by seed, 100 (v_i - b_i) / b_i, "
@@ -55,10 +57,17 @@ def plan_compare(
     *,
     bus: str | None = None,
     include_timing: bool = True,
+    base_overrides: tuple[Override, ...] = (),
 ) -> list[MatrixRun]:
-    """Expand and validate the matrix (every distinct cell is loaded once before any run)."""
+    """Expand and validate the matrix (every distinct cell is loaded once before any run);
+    ``base_overrides`` (``--set``) apply to every run, before the matrix's own."""
     runs = expand_matrix(
-        matrix, scenario, runs_dir=out_dir / "runs", include_timing=include_timing, bus=bus
+        matrix,
+        scenario,
+        runs_dir=out_dir / "runs",
+        include_timing=include_timing,
+        bus=bus,
+        base_overrides=base_overrides,
     )
     for run in runs:
         if run.seed_index == 0:
@@ -75,6 +84,7 @@ def run_compare(
     run_fn: RunFunction,
     plan: list[MatrixRun] | None = None,
     on_record: Callable[[RunRecord], None] | None = None,
+    sets: Sequence[str] = (),
 ) -> CompareResult:
     """Run every cell, write ``results.json``, ``results.csv`` and ``results.md`` into
     ``out_dir`` (representative runs under ``out_dir/runs/``) and return the result."""
@@ -88,7 +98,7 @@ def run_compare(
         row.update(steps=rec.steps, run_dir=rel, metrics=rec.metrics)
         runs.append(row)
     table = aggregate(runs, baseline=matrix.baseline)
-    result = CompareResult(str(scenario), matrix, runs, table, out_dir, executor.name)
+    result = CompareResult(str(scenario), matrix, runs, table, out_dir, executor.name, tuple(sets))
     write_json(out_dir / "results.json", result.document())
     write_csv(out_dir / "results.csv", runs, LABEL_COLUMNS)
     (out_dir / "results.md").write_text(

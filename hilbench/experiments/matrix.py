@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hilbench.errors import ConfigError
-from hilbench.experiments.tasks import RunTask
+from hilbench.experiments.tasks import Override, RunTask
 
 __all__ = [
     "CONTROLLERS",
@@ -134,9 +134,11 @@ def expand_matrix(
     runs_dir: Path | None = None,
     include_timing: bool = True,
     bus: str | None = None,
+    base_overrides: tuple[Override, ...] = (),
 ) -> list[MatrixRun]:
-    """All runs of the matrix. The first seed of every cell writes its run directory to
-    ``runs_dir/<cell_name>`` (the representative run the figures read)."""
+    """All runs of the matrix (``base_overrides`` first in every run's overrides).  The first
+    seed of every cell writes its run directory to ``runs_dir/<cell_name>`` (the
+    representative run the figures read)."""
     out: list[MatrixRun] = []
     idx = 0
     for dist in matrix.distributions:
@@ -151,6 +153,7 @@ def expand_matrix(
                         index=idx,
                         scenario_path=str(scenario_path),
                         overrides=(
+                            *base_overrides,
                             ("controller.kind", ctrl),
                             ("delay.kind", dist),
                             ("delay.peak_ts", peak),

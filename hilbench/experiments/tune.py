@@ -86,6 +86,8 @@ class TuneSettings:
     error_weight: float = 0.5
     np_budget: int = 30
     penalty: float = 10.0
+    overrides: tuple[tuple[str, object], ...] = ()
+    """Scenario overrides for every run (the command line's ``--set``), before the swarm's."""
 
     def __post_init__(self) -> None:
         if self.controller not in ("ampc", "um-ampc"):
@@ -127,8 +129,10 @@ class TuneResult:
 
 def _fingerprint(settings: TuneSettings, pso: PsoSettings) -> dict[str, object]:
     text = Path(settings.scenario).read_bytes()
+    fields = asdict(settings)
+    fields["overrides"] = [list(o) for o in settings.overrides]  # as JSON reads it back
     return {
-        "settings": asdict(settings),
+        "settings": fields,
         "scenario_sha256": hashlib.sha256(text).hexdigest(),
         "pso": pso.as_dict(),
         "bounds": {k: list(v) for k, v in BOUNDS.items()},
@@ -140,7 +144,7 @@ class _Problem:
         self.s = settings
         self.executor = executor
         self.run_fn = run_fn
-        base = load_task_scenario(RunTask(0, settings.scenario))
+        base = load_task_scenario(RunTask(0, settings.scenario, overrides=settings.overrides))
         self.ts_ms = 1000.0 * base.ts_s
         self.start = [float(getattr(base.controller.horizon, k)) for k in COEFFS]
         self.ref_time = 1.0
@@ -158,6 +162,7 @@ class _Problem:
                         index=len(tasks),
                         scenario_path=self.s.scenario,
                         overrides=(
+                            *self.s.overrides,
                             ("controller.kind", self.s.controller),
                             ("seed", self.s.base_seed + i),
                             *coeffs,

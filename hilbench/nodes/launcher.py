@@ -24,7 +24,7 @@ import itertools
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -181,6 +181,7 @@ def run_bench(
     include_timing: bool = True,
     sidecar: Sidecar | None = None,
     hang_s: float = 1.0,
+    set_by: Mapping[str, object] | None = None,
 ) -> BenchResult:
     """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...).
 
@@ -193,7 +194,7 @@ def run_bench(
     iface = resolve_interface(interface, channel, announce)
     codec = _preflight(scn, iface, channel, base_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
+    (out_dir / "scenario.yaml").write_text(dump_scenario(scn, overrides=set_by), encoding="utf-8")
     outcome = Outcome()
     if iface == "virtual":
         chan = f"hilbench-{os.getpid()}-{next(_RUN_IDS)}"

@@ -38,6 +38,7 @@ from pydantic.fields import FieldInfo
 from pydantic_core import ErrorDetails
 
 from hilbench.errors import ScenarioError
+from hilbench.resources import SCENARIOS_DIR
 from hilbench.scenario.model import Scenario
 
 __all__ = [
@@ -46,10 +47,12 @@ __all__ = [
     "MAX_NODES",
     "SCENARIOS_DIR",
     "dump_scenario",
+    "format_override",
     "load_scenario",
     "parse_override",
     "resolve_trace_file",
     "scenario_from_text",
+    "set_lines",
 ]
 
 MAX_FILE_BYTES = 1024 * 1024
@@ -59,8 +62,6 @@ MAX_DEPTH = 16
 MAX_NODES = 10000
 """Most YAML nodes (keys, values, items) accepted (a full scenario has about 200); pure-Python
 PyYAML needs about 20 us per node, so this caps the time spent on a hostile file."""
-SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
-"""The repository's ``scenarios/`` directory (a second allowed root for trace files)."""
 
 FILE = "<file>"
 TOP = "<top-level>"
@@ -531,8 +532,12 @@ def resolve_trace_file(scenario: Scenario, scenario_path: Path) -> Path:
     raise _raise(file, field, f"expected an existing file, got {raw!r} (not found at {primary})")
 
 
-def dump_scenario(scenario: Scenario) -> str:
-    """The resolved scenario as YAML: every field, in model order; loads back equal."""
+def dump_scenario(scenario: Scenario, *, overrides: Mapping[str, object] | None = None) -> str:
+    """The resolved scenario as YAML: every field, in model order; loads back equal.
+
+    ``overrides`` (the command line's ``--set``) are echoed as ``# --set PATH=VALUE`` comment
+    lines under the header (:func:`set_lines` reads them back); their values are in the body.
+    """
     body = yaml.dump(
         scenario.model_dump(mode="python"),
         Dumper=_Dumper,
@@ -541,4 +546,22 @@ def dump_scenario(scenario: Scenario) -> str:
         allow_unicode=True,
         width=100,
     )
-    return "# hilbench resolved scenario: every field, defaults filled in\n" + body
+    sets = "".join(f"# --set {format_override(k, v)}\n" for k, v in (overrides or {}).items())
+    return "# hilbench resolved scenario: every field, defaults filled in\n" + sets + body
+
+
+def format_override(path: str, value: object) -> str:
+    """``path=value`` with the value as one line of YAML (what ``parse_override`` reads)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
+    return f"{path}={text.removesuffix('...').strip()}"
+
+
+def set_lines(text: str) -> list[str]:
+    """The ``PATH=VALUE`` overrides a resolved scenario file records (``# --set`` lines)."""
+    out = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        if line.startswith("# --set "):
+            out.append(line.removeprefix("# --set "))
+    return out

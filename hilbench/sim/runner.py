@@ -11,7 +11,7 @@ SBW sees of it: a frame whose CRC fails (the gateway only draws bit patterns the
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -219,11 +219,13 @@ def simulate(
     include_timing: bool = True,
     progress: Progress | None = None,
     bus_quantisation: bool = False,
+    set_by: Mapping[str, object] | None = None,
 ) -> SimResult:
     """Run the scenario in one process; write the run directory when ``out_dir`` is given.
 
     ``bus_quantisation`` passes the VCU's measurement and the command through the DBC codec,
-    exactly as the bench's frames carry them.
+    exactly as the bench's frames carry them.  ``set_by`` (the ``--set`` overrides already in
+    ``scn``) is echoed in the run's scenario.yaml.
     """
     codec = build_codec(scn, base_dir=base_dir) if bus_quantisation or scn.bus.dbc_file else None
     bench = build_bench(scn, base_dir=base_dir, codec=codec)
@@ -232,7 +234,9 @@ def simulate(
     n_max = max_steps(scn, track)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
+        (out_dir / "scenario.yaml").write_text(
+            dump_scenario(scn, overrides=set_by), encoding="utf-8"
+        )
     ts = scn.ts_s
     trace_path = None if out_dir is None else out_dir / "trace.csv"
     with RunRecorder(
