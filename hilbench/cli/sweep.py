@@ -85,6 +85,7 @@ def sweep(
     from hilbench.experiments.executors import make_executor
     from hilbench.experiments.sweep import expand_sweep, load_sweep, run_sweep
     from hilbench.experiments.tasks import run_sim_task
+    from hilbench.scenario.load import format_override
 
     spec = load_sweep(sweep_file)
     sets = parse_sets(set_)
@@ -114,6 +115,7 @@ def sweep(
                 executor=ex,
                 run_fn=run_sim_task,
                 on_record=tick,
+                sets=[format_override(k, v) for k, v in sets.items()],
             )
     from hilbench.experiments.results import load_results
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
@@ -301,9 +301,11 @@ def run_sweep(
     executor: Executor,
     run_fn: RunFunction,
     on_record: Callable[[RunRecord], None] | None = None,
+    sets: Sequence[str] = (),
 ) -> SweepResult:
     """Run every point; write ``results.json`` (every run's metrics) and ``results.csv``
-    (one row per run: index, seed, the parameter values, the key metrics)."""
+    (one row per run: index, seed, the parameter values, the key metrics).  ``sets``: the
+    command line's ``--set PATH=VALUE`` (already in ``sweep.overrides``), recorded in meta."""
     out_dir.mkdir(parents=True, exist_ok=True)
     records = run_tasks(run_fn, [r.task for r in runs], executor, on_record=on_record)
     params = list(dict.fromkeys(k for r in runs for k in r.params))
@@ -325,6 +327,7 @@ def run_sweep(
             "params": params,
             "definition": sweep.model_dump(by_alias=True, exclude_defaults=True),
             "executor": executor.name,
+            "set": list(sets),
         },
         "runs": rows,
     }

@@ -31,6 +31,7 @@ from hilbench.report.figures import (
 from hilbench.report.html import HtmlReport
 from hilbench.report.traces import Trace, load_trace
 from hilbench.scenario import Scenario, load_scenario
+from hilbench.scenario.load import set_lines
 
 __all__ = [
     "build_compare_report",
@@ -117,6 +118,12 @@ def _headline(doc: Mapping[str, object]) -> tuple[str, object]:
     return dists[0], max(peaks)
 
 
+def _echo_sets(page: _Page, sets: object) -> None:
+    """The command line's ``--set`` overrides, one paragraph (nothing when there are none)."""
+    if isinstance(sets, list | tuple) and sets:
+        page.html.paragraph("Set on the command line: " + ", ".join(f"--set {x}" for x in sets))
+
+
 def build_compare_report(
     doc: Mapping[str, object], out_dir: Path, *, formats: Formats = ("png", "svg")
 ) -> Path:
@@ -139,6 +146,7 @@ def build_compare_report(
         f"peaks {', '.join(str(p) for p in peaks)} Ts; {matrix['seeds']} seeds from "
         f"{matrix['base_seed']}. Executor: {meta.get('executor')}."
     )
+    _echo_sets(page, meta.get("set"))
     h.paragraph(
         "Values: mean over seeds ± half-width of the two-sided 95 % Student-t interval. "
         f"% vs {baseline}: paired by seed (both runs see the same delay draws): the mean of "
@@ -252,6 +260,8 @@ def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Pat
             f"{scn.speed_kmh:g} km/h, Ts {1e3 * scn.ts_s:g} ms, delay {scn.delay.kind} "
             f"(peak {scn.delay.peak_ts} Ts), seed {scn.seed}."
         )
+    if (run_dir / "scenario.yaml").is_file():
+        _echo_sets(page, set_lines((run_dir / "scenario.yaml").read_text(encoding="utf-8")))
     km = key_metrics(metrics)
     h.table(
         ["metric", "value"],
@@ -328,6 +338,7 @@ def build_sweep_report(
     page = _Page(f"hilbench sweep: {meta.get('name') or meta['sweep']}", out_dir, formats)
     h = page.html
     h.paragraph(f"{len(runs)} runs of {meta['scenario']}; parameters {', '.join(params)}.")
+    _echo_sets(page, meta.get("set"))
     cols = [c for c, _, _ in KEY_COLUMNS[:8]]
     rows = [
         [
@@ -381,6 +392,7 @@ def build_tune_report(
     if isinstance(best, Mapping):
         page.html.table(["coefficient", "value"], [[k, f"{v:.6g}"] for k, v in best.items()])
     page.html.paragraph(f"best fitness {doc.get('fitness')}; reference {doc.get('reference')}.")
+    _echo_sets(page, doc.get("set"))
     page.add(
         fig_convergence(hist, title="Fig. 12: PSO convergence"),
         "fig12_convergence",

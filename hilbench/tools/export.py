@@ -184,7 +184,11 @@ def default_out_path(log: Path, fmt: ExportFormat, *, decoded: bool = False) -> 
 
 
 def _require_mf4() -> None:
-    if importlib.util.find_spec("asammdf") is None:
+    try:
+        found = importlib.util.find_spec("asammdf") is not None
+    except ImportError:  # an import hook that refuses it: not usable either
+        found = False
+    if not found:
         raise ConfigError(
             "--to mf4 needs asammdf, which is not installed: "
             f"pip install 'hilbench[{MF4_EXTRA}]' (or pip install asammdf)"
