@@ -70,10 +70,10 @@ def test_blocker_hides_the_extras_only() -> None:
             check=False,
         )
         assert f"No module named '{mod}'" in proc.stderr
-    proc = subprocess.run(
+    ok = subprocess.run(
         [sys.executable, "-c", f"{head}\nimport numpy, can, cantools, scipy"], check=False
     )
-    assert proc.returncode == 0
+    assert ok.returncode == 0
 
 
 def test_core_commands_work_without_extras(work: Path) -> None:
