@@ -5,7 +5,7 @@ One line per frame, exactly as can-utils' ``candump -L`` writes it::
     (1700000000.123456) vcan0 123#DEADBEEF      classic data frame (3 hex digits: 11-bit ID)
     (1700000000.123456) vcan0 12345678#00       extended ID (8 hex digits)
     (1700000000.123456) vcan0 123#R             remote frame (R<dlc> when dlc > 0)
-    (1700000000.123456) vcan0 0A0##1A1B2...     CAN FD, one hex flag digit (1 BRS, 2 ESI)
+    (1700000000.123456) vcan0 0A0##5A1B2...     CAN FD, one hex flag digit (1 BRS, 2 ESI, 4 FDF)
 
 ``canplayer``, ``log2asc``, ``cantools decode`` and python-can's ``CanutilsLogReader`` read it.
 In lockstep the stamp is virtual: pass ``clock`` (returning the virtual time t in s) and the
@@ -35,6 +35,11 @@ VIRTUAL_EPOCH_S = 1_700_000_000
 _CAN_ERR_FLAG = 0x20000000
 _CANFD_BRS = 0x01
 _CANFD_ESI = 0x02
+#: linux/can.h CANFD_FDF: the kernel (6.x) marks every CAN FD frame it hands a reader with it,
+#: and candump prints the low nibble of the frame's flags as they came (can-utils lib.c,
+#: ``hex_asc_upper[cf->flags & 0xF]``), so a BRS frame is ``##5``.  Written the same way, a
+#: bus.log diffs clean against a candump capture; readers take ``##1`` and ``##5`` alike.
+_CANFD_FDF = 0x04
 
 
 def _stamp(us: int) -> str:
@@ -53,8 +58,10 @@ def format_candump_line(msg: can.Message, channel: str, stamp_us: int) -> str:
     if msg.is_remote_frame:
         body = "#R" + (f"{msg.dlc:X}" if msg.dlc else "")
     elif msg.is_fd:
-        flags = (_CANFD_BRS if msg.bitrate_switch else 0) | (
-            _CANFD_ESI if msg.error_state_indicator else 0
+        flags = (
+            _CANFD_FDF
+            | (_CANFD_BRS if msg.bitrate_switch else 0)
+            | (_CANFD_ESI if msg.error_state_indicator else 0)
         )
         body = f"##{flags:X}{bytes(msg.data).hex().upper()}"
     else:

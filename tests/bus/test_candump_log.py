@@ -90,7 +90,7 @@ def test_exact_hand_written_lines(tmp_path: Path) -> None:
         "(1700000001.500000) vcan0 12345678#01\n"
         "(1700000001.500000) vcan0 7FF#R\n"
         "(1700000001.500000) vcan0 001#R3\n"
-        "(1700000001.500000) vcan0 0A0##1000102030405060708090A0B\n"
+        "(1700000001.500000) vcan0 0A0##5000102030405060708090A0B\n"
         "(1700000001.500000) vcan0 010#\n"
     )
 
@@ -191,3 +191,39 @@ def test_writer_as_listener_on_a_virtual_bus(tmp_path: Path) -> None:
         rx.shutdown()
     back = list(read_candump_log(path))
     assert [bytes(m.data) for m in back] == [bytes(f.data) for f in frames]
+
+
+def test_fd_flags_as_the_kernel_hands_them_and_both_forms_read(tmp_path: Path) -> None:
+    """FD lines carry CANFD_FDF (4) as a 6.x kernel's candump writes them: BRS -> ``##5``,
+    ESI -> ``##6``, neither -> ``##4``; ``##1`` (older hilbench, older kernels) still reads."""
+    path = tmp_path / "fd.log"
+    with CandumpLogWriter(path, "vcan0", clock=lambda: 0.0) as w:
+        for brs, esi in ((True, False), (False, True), (False, False), (True, True)):
+            w(
+                can.Message(
+                    arbitration_id=0x0A1,
+                    is_extended_id=False,
+                    is_fd=True,
+                    bitrate_switch=brs,
+                    error_state_indicator=esi,
+                    data=b"\x01\x02",
+                )
+            )
+    flags = [line.split("##")[1][0] for line in path.read_text().splitlines()]
+    assert flags == ["5", "6", "4", "7"]
+    old = tmp_path / "old.log"
+    old.write_text(
+        "(1700000000.000000) vcan0 0A1##10102\n(1700000000.000000) vcan0 0A1##50102\n",
+        encoding="ascii",
+    )
+    back = list(read_candump_log(old))
+    assert [(m.is_fd, m.bitrate_switch, m.error_state_indicator) for m in back] == [
+        (True, True, False),
+        (True, True, False),
+    ]
+    assert [(m.bitrate_switch, m.error_state_indicator) for m in read_candump_log(path)] == [
+        (True, False),
+        (False, True),
+        (False, False),
+        (True, True),
+    ]

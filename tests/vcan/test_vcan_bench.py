@@ -25,11 +25,17 @@ def _frames(path: Path) -> list[tuple[int, bytes, bool]]:
     return [(m.arbitration_id, bytes(m.data), m.is_fd) for m in can.CanutilsLogReader(str(path))]
 
 
+def _unstamped(path: Path) -> list[str]:
+    return [line.split(" ", 1)[1] for line in path.read_text(encoding="ascii").splitlines()]
+
+
 def test_candump_and_bus_log_hold_the_same_frames(paper_run: Recorded) -> None:
     ours = _frames(paper_run.result.out_dir / "bus.log")
     theirs = _frames(paper_run.candump_log)
     assert len(ours) > 1000
     assert theirs == ours
+    # and the same text: a diff of the two logs differs only in the stamps (FD flags ##5)
+    assert _unstamped(paper_run.candump_log) == _unstamped(paper_run.result.out_dir / "bus.log")
 
 
 def test_metrics_equal_the_in_process_simulation(paper_run: Recorded, tmp_path: Path) -> None:
