@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from functools import partial
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -38,6 +39,16 @@ def run(
     channel: ChannelOpt = "vcan0",
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
+    ready_timeout: Annotated[
+        float,
+        typer.Option(
+            "--ready-timeout",
+            metavar="SECONDS",
+            min=1.0,
+            help="Longest the nodes may take to start while they make progress (a node "
+            "whose CPU time stands still for 30 s fails at once).",
+        ),
+    ] = 600.0,
 ) -> None:
     """Run SCENARIO on the bench: VCU, gateway and SBW/plant nodes over CAN.
 
@@ -79,6 +90,7 @@ def run(
         interface=iface,
         channel=channel,
         set_by=sets,
+        ready_timeout_s=ready_timeout,
     )
     if not show:
         res = bench(announce=announce)

@@ -23,7 +23,6 @@ from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import ndtr
 
 from hilbench.errors import ConfigError, ScenarioError
 from hilbench.scenario.model import DelayConfig
@@ -241,6 +240,10 @@ class GaussianDelay(_Clipped):
         return rng.normal(self.mu, self.sigma, size=n)
 
     def _raw_cdf_array(self, x: FloatArray) -> FloatArray:
+        # imported here: scipy.special costs ~0.3 s of start-up in every bench node, and only
+        # the gateway's sampler (and reports) evaluate the cdf
+        from scipy.special import ndtr
+
         out: FloatArray = ndtr((x - self.mu) / self.sigma)
         return out
 

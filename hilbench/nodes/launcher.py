@@ -49,6 +49,7 @@ from hilbench.nodes.finalize import finalize_run
 from hilbench.nodes.gateway import GatewayNode
 from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.procs import describe_exit, process_state, run_processes
+from hilbench.nodes.readiness import READY_STALL_S, READY_TIMEOUT_S, ReadyWatch
 from hilbench.nodes.recorder import Recorder
 from hilbench.nodes.vcu import VcuNode
 from hilbench.scenario import Scenario, dump_scenario
@@ -177,13 +178,17 @@ def run_bench(
     channel: str = "vcan0",
     progress: Progress | None = None,
     announce: Callable[[str], None] | None = None,
-    ready_timeout_s: float = 30.0,
+    ready_timeout_s: float = READY_TIMEOUT_S,
     include_timing: bool = True,
     sidecar: Sidecar | None = None,
     hang_s: float = 1.0,
     set_by: Mapping[str, object] | None = None,
+    ready_stall_s: float = READY_STALL_S,
 ) -> BenchResult:
     """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...).
+
+    The nodes get up to ``ready_timeout_s`` to say READY while they make progress, and a node
+    whose CPU time stands still for ``ready_stall_s`` fails the start (nodes/readiness.py).
 
     ``sidecar`` (tests, tools) is entered once every node is up and before the run starts,
     and left when it ends.  Raises ConfigError/BusError before writing anything for bad
@@ -198,9 +203,12 @@ def run_bench(
     outcome = Outcome()
     if iface == "virtual":
         chan = f"hilbench-{os.getpid()}-{next(_RUN_IDS)}"
-        stats = _run_threads(
-            scn, out_dir, base_dir, chan, progress, ready_timeout_s, sidecar, outcome
+        watch = ReadyWatch(
+            dict.fromkeys(ROLES, time.process_time),
+            timeout_s=ready_timeout_s,
+            stall_s=ready_stall_s,
         )
+        stats = _run_threads(scn, out_dir, base_dir, chan, progress, watch, sidecar, outcome)
     else:
         chan = channel
         stats = run_processes(
@@ -213,6 +221,7 @@ def run_bench(
             sidecar,
             hang_s,
             outcome,
+            ready_stall_s,
         )
     failure = "interrupted (Ctrl-C)" if outcome.interrupted else outcome.failure
     if outcome.started or (out_dir / "bus.log").exists():
@@ -248,7 +257,7 @@ def _run_threads(
     base_dir: Path | None,
     chan: str,
     progress: Progress | None,
-    ready_timeout_s: float,
+    watch: ReadyWatch,
     sidecar: Sidecar | None,
     outcome: Outcome,
 ) -> dict[str, dict[str, Any]]:
@@ -301,13 +310,16 @@ def _run_threads(
         for t in threads.values():
             t.start()
         try:
-            deadline = time.monotonic() + ready_timeout_s
-            for role in ROLES:
-                if not ready[role].wait(max(0.0, deadline - time.monotonic())):
+            while pending := [r for r in ROLES if not ready[r].is_set()]:
+                if failed.is_set():  # a node raised while starting: reported below
+                    break
+                given_up = watch.stalled(pending)
+                if given_up is not None:
                     outcome.fail(
-                        f"{role} did not come up on virtual bus {chan} within {ready_timeout_s:g} s"
+                        f"{given_up[0]} did not come up on virtual bus {chan}: {given_up[1]}"
                     )
                     break
+                ready[pending[0]].wait(min(0.1, watch.left_s()))
             else:
                 with ExitStack() as side:
                     if sidecar is not None:

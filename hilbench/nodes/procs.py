@@ -19,6 +19,7 @@ import sys
 import time
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
+from functools import partial
 from pathlib import Path
 from typing import IO, Any
 
@@ -32,6 +33,7 @@ from hilbench.nodes.context import (
     Progress,
     Sidecar,
 )
+from hilbench.nodes.readiness import READY_STALL_S, ReadyWatch, cpu_seconds
 
 __all__ = ["describe_exit", "pids", "process_state", "run_processes"]
 
@@ -66,6 +68,7 @@ def run_processes(
     sidecar: Sidecar | None,
     hang_s: float,
     outcome: Outcome,
+    ready_stall_s: float = READY_STALL_S,
 ) -> dict[str, dict[str, Any]]:
     scenario_file = out_dir / "scenario.yaml"
     procs: dict[str, subprocess.Popen[str]] = {}
@@ -76,7 +79,7 @@ def run_processes(
                 *prefix,
                 sys.executable,
                 "-m",
-                "hilbench.nodes.process",
+                "hilbench.node_main",  # hilbench.nodes.process, minus asammdf (node_main.py)
                 role,
                 str(scenario_file),
                 "--interface",
@@ -104,7 +107,12 @@ def run_processes(
             assert p.stdout is not None
             sel.register(p.stdout, selectors.EVENT_READ, role)
         try:
-            if _wait_ready(procs, sel, out_dir, iface, channel, ready_timeout_s, outcome):
+            watch = ReadyWatch(
+                {r: partial(cpu_seconds, p.pid) for r, p in procs.items()},
+                timeout_s=ready_timeout_s,
+                stall_s=ready_stall_s,
+            )
+            if _wait_ready(procs, sel, out_dir, iface, channel, watch, outcome):
                 with ExitStack() as side:
                     if sidecar is not None:
                         ctx = BenchContext(iface, channel, tuple(prefix), out_dir, pids(procs))
@@ -136,23 +144,21 @@ def _wait_ready(
     out_dir: Path,
     iface: str,
     channel: str,
-    ready_timeout_s: float,
+    watch: ReadyWatch,
     outcome: Outcome,
 ) -> bool:
+    """Wait for every node's READY line while they make progress (nodes/readiness.py)."""
     pending = set(ROLES)
-    deadline = time.monotonic() + ready_timeout_s
     while pending:
-        left = deadline - time.monotonic()
         dead = [r for r in pending if procs[r].poll() is not None]
-        if dead or left <= 0:
-            who = dead[0] if dead else sorted(pending)[0]
-            outcome.fail(
-                f"{who} did not come up on {iface} {channel} "
-                f"within {ready_timeout_s:g} s{_tail(out_dir, who)}"
-            )
+        given_up = watch.stalled(pending) if not dead else None
+        if dead or given_up is not None:
+            who, why = (dead[0], "it exited") if dead else given_up  # type: ignore[misc]
+            outcome.fail(f"{who} did not come up on {iface} {channel}: {why}{_tail(out_dir, who)}")
             return False
-        for key, _ in sel.select(min(left, 0.2)):
+        for key, _ in sel.select(min(watch.left_s(), 0.2)):
             line = key.fileobj.readline()  # type: ignore[union-attr]
+            watch.saw_output(key.data)
             if line.startswith("READY"):
                 pending.discard(key.data)
     return True

@@ -76,7 +76,7 @@ def _child_pid(parent: int, role: str) -> int:
         except OSError:
             continue
         ppid = int(stat.rsplit(")", 1)[1].split()[1])
-        if ppid == parent and b"hilbench.nodes.process" in argv and role.encode() in argv:
+        if ppid == parent and b"hilbench.node_main" in argv and role.encode() in argv:
             return int(entry.name)
     raise AssertionError(f"no {role} process under {parent}")
 

@@ -1,0 +1,92 @@
+"""How long the launcher waits for the nodes to say READY: while they make progress.
+
+A node's start-up is mostly imports and building its core (numpy, scipy, python-can,
+cantools, the controller): a second or two of CPU on a desktop, ten or more under software
+emulation (a VM without KVM, a loaded CI host).  A fixed timeout either gives up on a slow
+host that is doing fine or waits long for a node that is stuck.  So the launcher waits as
+long as every pending node keeps making progress -- its CPU time (``/proc/<pid>/stat``
+utime + stime) still grows, or it wrote a line -- and gives up on a node whose CPU time has
+stood still for :data:`READY_STALL_S` (a node blocked on something that will not come), or
+on all of them after the generous bound :data:`READY_TIMEOUT_S` (``hilbench run
+--ready-timeout``).  Where CPU time cannot be read (no /proc), a node counts as stalled
+from its start, so the stall time is then a plain timeout, as before.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+
+__all__ = ["READY_STALL_S", "READY_TIMEOUT_S", "ReadyWatch", "cpu_seconds"]
+
+READY_TIMEOUT_S = 600.0
+"""Longest start-up of the bench's nodes while they are still making progress, s."""
+READY_STALL_S = 30.0
+"""A starting node whose CPU time has not grown for this long is stuck, s."""
+
+_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of process ``pid`` so far (s), None if it cannot be read."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
+    except OSError:
+        return None
+    fields = text.rsplit(")", 1)[-1].split()
+    try:
+        return (int(fields[11]) + int(fields[12])) / _TICKS  # stat fields 14, 15
+    except (IndexError, ValueError):
+        return None
+
+
+class ReadyWatch:
+    """The readiness wait of a set of nodes; ``probes`` give each node's CPU time (s)."""
+
+    def __init__(
+        self,
+        probes: Mapping[str, Callable[[], float | None]],
+        *,
+        timeout_s: float = READY_TIMEOUT_S,
+        stall_s: float = READY_STALL_S,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self._probes = dict(probes)
+        self.timeout_s = timeout_s
+        self.stall_s = min(stall_s, timeout_s)
+        self._clock = clock
+        self.start = clock()
+        self._cpu: dict[str, float | None] = {r: None for r in probes}
+        self._moved: dict[str, float] = dict.fromkeys(probes, self.start)
+
+    def saw_output(self, role: str) -> None:
+        """A line from ``role``: progress."""
+        self._moved[role] = self._clock()
+
+    def stalled(self, pending: Iterable[str]) -> tuple[str, str] | None:
+        """(role, why) of the first pending node given up on, or None to keep waiting."""
+        now = self._clock()
+        for role in sorted(pending):
+            cpu, last = self._probes[role](), self._cpu[role]
+            if cpu is not None and (last is None or cpu > last):
+                self._cpu[role] = cpu
+                self._moved[role] = now
+            if now - self.start >= self.timeout_s:
+                return role, (
+                    f"still starting after {self.timeout_s:g} s "
+                    "(the bound: hilbench run --ready-timeout)"
+                )
+            if now - self._moved[role] >= self.stall_s:
+                spent = self._cpu[role]
+                used = "" if spent is None else f", {spent:.1f} s of CPU used"
+                return role, (
+                    f"no progress for {self.stall_s:g} s "
+                    f"({now - self.start:.0f} s after start{used})"
+                )
+        return None
+
+    def left_s(self) -> float:
+        """Seconds until the bound."""
+        return max(0.0, self.start + self.timeout_s - self._clock())
