@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import time
+from functools import partial
 
 from hilbench.nodes.readiness import READY_STALL_S, READY_TIMEOUT_S, ReadyWatch, cpu_seconds
 
@@ -20,9 +21,8 @@ class _Clock:
 
 def test_a_node_whose_cpu_time_grows_is_waited_for_past_the_stall_time() -> None:
     clock, cpu = _Clock(), {"vcu": 0.0, "plant": 0.0}
-    watch = ReadyWatch(
-        {r: (lambda r=r: cpu[r]) for r in cpu}, timeout_s=600, stall_s=30, clock=clock
-    )
+    probes = {r: partial(cpu.__getitem__, r) for r in cpu}
+    watch = ReadyWatch(probes, timeout_s=600, stall_s=30, clock=clock)
     for _ in range(20):  # 200 s of start-up, 10 s of CPU each 10 s: a slow, busy host
         clock.t += 10
         cpu["vcu"] += 10
