@@ -26,16 +26,24 @@ class ConfigError(HilbenchError):
 class ScenarioError(ConfigError):
     """A scenario file is unreadable or invalid.
 
-    The message always names the file, the field path and what was expected, in one line:
-    ``scenarios/x.yaml: delay.peak_ts: expected a number > 0, got -1``.
+    The message names the file, the field path and what was expected, in one line per
+    problem: ``scenarios/x.yaml: delay.peak_ts: expected a number > 0, got -1``.  ``file``,
+    ``field`` and ``expected`` are the first problem's; ``more`` holds (field, expected) of
+    any further ones found in the same pass (each then gets its own line).
     """
 
-    def __init__(self, file: str, field: str, expected: str) -> None:
+    def __init__(
+        self, file: str, field: str, expected: str, more: tuple[tuple[str, str], ...] = ()
+    ) -> None:
         self.file = file
         self.field = field
         self.expected = expected
-        where = f"{file}: {field}" if field else file
-        super().__init__(f"{where}: {expected}")
+        self.more = more
+
+        def line(fld: str, exp: str) -> str:
+            return f"{file}: {fld}: {exp}" if fld else f"{file}: {exp}"
+
+        super().__init__("\n".join([line(field, expected), *(line(f, e) for f, e in more)]))
 
 
 class SolverError(HilbenchError):

@@ -174,6 +174,13 @@ def build_report(kind: str, *args: object, **kwargs: object) -> Path | None:
     return fn(*args, **kwargs)
 
 
+def _print_error(exc: Exception) -> None:
+    """``error: <line>`` for each line of the message (a scenario with several problems has
+    one line each), with rich markup off for the text: ``hilbench[mf4]`` keeps its brackets."""
+    for line in str(exc).splitlines() or [""]:
+        err_console.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
+
+
 def guarded(fn: Callable[P, R]) -> Callable[P, R]:
     """Turn hilbench errors into one clear line on stderr and an exit code (2: bad input)."""
 
@@ -182,14 +189,10 @@ def guarded(fn: Callable[P, R]) -> Callable[P, R]:
         try:
             return fn(*args, **kwargs)
         except ConfigError as exc:
-            err_console.print(
-                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
-            )
+            _print_error(exc)
             raise typer.Exit(2) from None
         except HilbenchError as exc:
-            err_console.print(
-                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
-            )
+            _print_error(exc)
             raise typer.Exit(1) from None
         except KeyboardInterrupt:
             err_console.print("[yellow]interrupted[/]")

@@ -73,10 +73,11 @@ _MAX_SHOWN = 60
 class _FieldError(Exception):
     """Internal: a problem at a field path; turned into ScenarioError with the file name."""
 
-    def __init__(self, field: str, expected: str) -> None:
+    def __init__(self, field: str, expected: str, more: tuple[tuple[str, str], ...] = ()) -> None:
         super().__init__(expected)
         self.field = field
         self.expected = expected
+        self.more = more
 
 
 def _where(mark: Any) -> str:
@@ -424,13 +425,13 @@ def _validate(data: object, overrides: Mapping[str, object] | None) -> Scenario:
     try:
         return Scenario.model_validate(data, strict=True)
     except ValidationError as exc:
-        errors = exc.errors(include_url=False)
-        field, expected = _describe(errors[0])
-        if overrides and any(field == k or field.startswith(k + ".") for k in overrides):
-            expected += " (value set by override)"
-        if len(errors) > 1:
-            expected += f" (+{len(errors) - 1} more)"
-        raise _FieldError(field, expected) from None
+        found = []
+        for err in exc.errors(include_url=False):
+            field, expected = _describe(err)
+            if overrides and any(field == k or field.startswith(k + ".") for k in overrides):
+                expected += " (value set by override)"
+            found.append((field, expected))
+        raise _FieldError(*found[0], more=tuple(found[1:])) from None
 
 
 def scenario_from_text(
@@ -444,7 +445,10 @@ def scenario_from_text(
     try:
         return _validate(_parse_yaml(text), overrides)
     except _FieldError as exc:
-        raise _raise(source, exc.field, exc.expected) from None
+        more = tuple((_one_line(f), _one_line(e)) for f, e in exc.more)
+        raise ScenarioError(
+            _one_line(source), _one_line(exc.field), _one_line(exc.expected), more
+        ) from None
 
 
 def _read_text(path: Path) -> str:

@@ -6,7 +6,9 @@ import os
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
+from hilbench.cli.app import app
 from hilbench.errors import ScenarioError
 from hilbench.scenario import MAX_FILE_BYTES, load_scenario, parse_override, scenario_from_text
 from hilbench.scenario.load import _describe
@@ -156,7 +158,6 @@ BAD: list[tuple[str, str | bytes, str, str]] = [
         "<top-level>",
         "plant.dt_s must not exceed ts_s",
     ),
-    ("several-errors", "seed: -1\nspeed_kmh: 0\nts_s: 5\n", "seed", "(+2 more)"),
     # --- trace files must stay inside the scenario's tree or scenarios/
     (
         "trace-dotdot",
@@ -306,3 +307,19 @@ def test_text_size_cap() -> None:
     with pytest.raises(ScenarioError) as info:
         scenario_from_text("name: " + "é" * MAX_FILE_BYTES, source="<stdin>")  # 2 bytes each
     _check(info.value, "<stdin>", "<file>", f"expected at most {MAX_FILE_BYTES} bytes")
+
+
+def test_every_error_of_a_scenario_is_shown_one_per_line(scen_dir: Path) -> None:
+    path = scen_dir / "several.yaml"
+    path.write_text("seed: -1\nspeed_kmh: 0\nts_s: 5\n", encoding="utf-8")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    lines = str(info.value).splitlines()
+    assert [ln.split(": ")[1] for ln in lines] == ["seed", "speed_kmh", "ts_s"]
+    assert all(ln.startswith(f"{path}: ") and "expected" in ln for ln in lines)
+    assert info.value.field == "seed" and len(info.value.more) == 2
+    res = CliRunner().invoke(app, ["sim", str(path)])
+    assert res.exit_code == 2
+    shown = res.output.strip().splitlines()
+    assert [ln.split(": ")[2] for ln in shown] == ["seed", "speed_kmh", "ts_s"]
+    assert all(ln.startswith("error: ") for ln in shown)
