@@ -2,27 +2,69 @@
 live monitor of a run directory).
 
 See ``docs/toolbox.md``.
+
+The names below are loaded on first use (PEP 562): ``hilbench schema`` and the scenario
+reference import ``hilbench.tools.schema`` alone, without python-can, cantools and asammdf,
+which the exporters pull in (1.25 s -> the scenario model's own cost).
 """
 
-from hilbench.tools.asc import ASC_FORMAT_VERSION, CanoeAscWriter, asc_date
-from hilbench.tools.export import (
-    MF4_EXTRA,
-    ExportFormat,
-    ExportResult,
-    default_out_path,
-    export_log,
-    load_names_database,
-)
-from hilbench.tools.live import FrameRate, LiveMonitor, LiveSnapshot, TailReader
-from hilbench.tools.logscan import (
-    MAX_CHANNEL,
-    LogSummary,
-    assign_channels,
-    iter_log,
-    parse_channel_map,
-    scan_log,
-)
-from hilbench.tools.signals_csv import FIXED_COLUMNS, SignalCsvWriter
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from hilbench.tools.asc import ASC_FORMAT_VERSION, CanoeAscWriter, asc_date
+    from hilbench.tools.export import (
+        MF4_EXTRA,
+        ExportFormat,
+        ExportResult,
+        default_out_path,
+        export_log,
+        load_names_database,
+    )
+    from hilbench.tools.live import FrameRate, LiveMonitor, LiveSnapshot, TailReader
+    from hilbench.tools.logscan import (
+        MAX_CHANNEL,
+        LogSummary,
+        assign_channels,
+        iter_log,
+        parse_channel_map,
+        scan_log,
+    )
+    from hilbench.tools.signals_csv import FIXED_COLUMNS, SignalCsvWriter
+
+_WHERE = {
+    "ASC_FORMAT_VERSION": "asc",
+    "CanoeAscWriter": "asc",
+    "asc_date": "asc",
+    "MF4_EXTRA": "export",
+    "ExportFormat": "export",
+    "ExportResult": "export",
+    "default_out_path": "export",
+    "export_log": "export",
+    "load_names_database": "export",
+    "FrameRate": "live",
+    "LiveMonitor": "live",
+    "LiveSnapshot": "live",
+    "TailReader": "live",
+    "MAX_CHANNEL": "logscan",
+    "LogSummary": "logscan",
+    "assign_channels": "logscan",
+    "iter_log": "logscan",
+    "parse_channel_map": "logscan",
+    "scan_log": "logscan",
+    "FIXED_COLUMNS": "signals_csv",
+    "SignalCsvWriter": "signals_csv",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hilbench.tools' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"hilbench.tools.{module}"), name)
+
 
 __all__ = [
     "ASC_FORMAT_VERSION",

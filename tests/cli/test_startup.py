@@ -76,7 +76,7 @@ def test_import_app_imports_only_the_cli_of_hilbench() -> None:
     assert proc.returncode == 0, proc.stderr
     mods = json.loads(proc.stdout)
     outside = [m for m in mods if not m.startswith("hilbench.cli") and m != "hilbench"]
-    assert outside == ["hilbench.errors"]
+    assert outside == ["hilbench.errors", "hilbench.resources"]  # both standard library only
 
 
 @pytest.mark.parametrize(
@@ -131,3 +131,14 @@ def test_light_mirrors_equal_the_originals() -> None:
     assert DEFAULT_DBC == CODEC_DBC
     assert [t.value for t in ExportTarget] == [f.value for f in ExportFormat]
     assert [t.binary for t in ExportTarget] == [f.binary for f in ExportFormat]
+
+
+def test_schema_imports_the_scenario_model_only() -> None:
+    """``hilbench schema`` needs pydantic and the model, not python-can, cantools, asammdf or
+    numpy (hilbench.tools loads its exporters on first use)."""
+    mods, out = _heavy_after("schema")
+    assert json.loads(out)["title"] == "hilbench scenario"
+    assert {m.split(".")[0] for m in mods} <= {"pydantic"}
+    code = "import hilbench.tools.schema, sys; print(sorted({'asammdf', 'can'} & set(sys.modules)))"
+    proc = _python("-c", code)
+    assert proc.stdout.strip() == "[]", proc.stderr
