@@ -3,9 +3,10 @@
 Startup budget: ``hilbench --version``, ``--help``, ``COMMAND --help`` and shell completion
 (which runs the program on every TAB) import ``hilbench.cli.app`` and nothing else.  This
 module and every ``hilbench/cli`` module must therefore stay light at import time: typer, rich,
-the standard library, ``hilbench.errors`` and ``hilbench.resources`` only.  Anything that pulls numpy, scipy, cantools,
-python-can, osqp or pydantic (the scenario model, ``hilbench.bus``, ``hilbench.nodes``,
-``hilbench.tools``, ``hilbench.experiments``, ...) is imported inside the command's body.
+the standard library, ``hilbench.errors`` and ``hilbench.resources`` only.  Anything that
+pulls numpy, scipy, cantools, python-can, osqp or pydantic (the scenario model,
+``hilbench.bus``, ``hilbench.nodes``, ``hilbench.tools``, ``hilbench.experiments``, ...) is
+imported inside the command's body.
 The few values a command *signature* needs from such a package are mirrored here
 (:data:`NODE_ROLES`, :data:`DEFAULT_DBC`, :class:`ExportTarget`); ``tests/cli/test_startup.py``
 checks that they equal the originals and that the import stays light.
