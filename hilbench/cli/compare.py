@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from rich.progress import Progress
     from rich.table import Table
 
-    from hilbench.experiments.tasks import RunRecord
+    from hilbench.experiments.tasks import RunRecord, RunTask
 
 __all__ = ["ExecutorOpt", "SvgOpt", "WorkersOpt", "compare", "compare_tables", "run_progress"]
 
@@ -134,6 +134,29 @@ def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list
     return out
 
 
+#: Below this many runs ``compare`` gives no estimate (timing one run would cost too much).
+ESTIMATE_MIN_RUNS = 20
+
+
+def _estimate(run_fn: Callable[[RunTask], object], task: RunTask, size: int, ex: object) -> str:
+    """``; about 12 min (one run took 2.1 s here)``: one run of the matrix timed in this
+    process (its result is not kept), times the runs, over the parallel workers (a Dask
+    cluster: unknown, so the serial figure).  Empty for small matrices."""
+    import dataclasses
+    import time
+
+    if size < ESTIMATE_MIN_RUNS:
+        return ""
+    t0 = time.perf_counter()
+    run_fn(dataclasses.replace(task, out_dir=None))
+    one = time.perf_counter() - t0
+    par = getattr(ex, "workers", None)
+    total = one * size / max(1, par or 1)
+    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
+    how = f"{par} at a time" if par else "one at a time; a cluster is faster"
+    return f"; about {when} (one run took {one:.1f} s here, {how})"
+
+
 def _on_record(bar: Progress, task_id: object) -> Callable[[RunRecord], None]:
     def tick(_: RunRecord) -> None:
         bar.advance(task_id)  # type: ignore[arg-type]
@@ -205,7 +228,11 @@ def compare(
     plan = plan_compare(scenario, matrix, out_dir, bus=bus, base_overrides=tuple(sets.items()))
     with make_executor(executor, workers) as ex:
         if not quiet:
-            console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
+            console.print(
+                f"{matrix.size} runs on {ex.name} -> {out_dir}"
+                f"{_estimate(run_fn, plan[0].task, matrix.size, ex)}",
+                highlight=False,
+            )
         with run_progress(quiet, "compare") as bar:
             tid = bar.add_task("runs", total=matrix.size)
             result = run_compare(

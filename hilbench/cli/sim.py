@@ -32,7 +32,7 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
     from rich.table import Table
 
     t = Table(title=title, show_header=True, header_style="bold")
-    t.add_column("metric")
+    t.add_column("metric [unit]")
     t.add_column("mean", justify="right")
     t.add_column("peak", justify="right")
     t.add_column("rms", justify="right")
@@ -59,8 +59,9 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
         )
     t.caption = (
         f"controller {m.get('controller')}, seed {m.get('seed')}, "
-        f"solver failures {m.get('solver_failures')}, "
-        f"overwritten commands {m.get('overwritten_commands')}"
+        f"solver failures {m.get('solver_failures')}; "
+        f"overwritten commands {m.get('overwritten_commands')} (reached the SBW, replaced by a "
+        "newer one before a cycle start applied them; docs/metrics.md)"
     )
     return t
 

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from hilbench.experiments.sweep import SweepResult
     from hilbench.experiments.tasks import RunRecord
 
-__all__ = ["sweep", "sweep_table"]
+__all__ = ["sweep", "sweep_table", "sweep_tsv"]
 
 _SHOWN = (
     ("tracking_mean_m", "tracking mean [m]"),
@@ -60,6 +60,23 @@ def sweep_table(res: SweepResult) -> Table:
             *("" if v is None else f"{v:.4g}" for v in vals),
         )
     return t
+
+
+def sweep_tsv(res: SweepResult) -> str:
+    """The same rows as :func:`sweep_table`, tab-separated with full values (for a pipe or a
+    file: a rich table there is cut to 80 columns and its cells to ``0.0038…``)."""
+    from hilbench.experiments.results import key_metrics
+
+    head = ["run", "seed", *res.params, *(label for _, label in _SHOWN)]
+    lines = ["\t".join(head)]
+    for r in res.runs:
+        m = r["metrics"]
+        km = key_metrics(m) if isinstance(m, dict) else {}
+        vals = [km.get(c) for c, _ in _SHOWN]
+        cells = [str(r["index"]), str(r["seed"]), *(f"{r.get(p)}" for p in res.params)]
+        cells += ["" if v is None else repr(v) for v in vals]
+        lines.append("\t".join(cells))
+    return "\n".join(lines)
 
 
 @guarded
@@ -126,7 +143,10 @@ def sweep(
         formats=("png", "svg") if svg else ("png",),
     )
     if not quiet:
-        console.print(sweep_table(res))
+        if console.is_terminal:
+            console.print(sweep_table(res))
+        else:
+            typer.echo(sweep_tsv(res))
     console.print(f"results: [bold]{out_dir / 'results.csv'}[/], {out_dir / 'results.json'}")
     if report is not None:
         console.print(f"report: [bold]{report}[/]")

@@ -123,3 +123,25 @@ def test_tune_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None
     assert res.exit_code == 2, res.output
     res = runner.invoke(app, [*args, "-n", "1", "--set", "controller.horizon.k1=2"])
     assert res.exit_code == 2 and "tune sets it" in res.output
+
+
+def test_compare_prints_the_run_count_and_an_estimate(fast_scenario: Path, tmp_path: Path) -> None:
+    out = tmp_path / "est"
+    args = ["compare", str(fast_scenario), "--controllers", "mpc,ampc", "--distributions"]
+    args += ["uniform,gaussian", "--peaks", "1,2,3", "--seeds", "2", "-j", "1", "-o", str(out)]
+    text = " ".join(_ok([*args, "--no-svg"]).split())
+    assert "24 runs on in-process" in text or "24 runs on local" in text, text
+    assert "; about " in text and "(one run took " in text
+
+
+def test_sweep_writes_full_values_when_piped(fast_scenario: Path, tmp_path: Path) -> None:
+    sw = tmp_path / "sw.yaml"
+    sw.write_text(f"scenario: {fast_scenario.name}\ngrid:\n  controller.np: [10, 20]\n")
+    out = tmp_path / "sweep"
+    text = _ok(["sweep", str(sw), "-o", str(out), "-j", "1", "--no-svg"])
+    rows = [ln.split("\t") for ln in text.splitlines() if "\t" in ln]
+    assert rows[0][:3] == ["run", "seed", "controller.np"]
+    doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    mean = doc["runs"][0]["metrics"]["tracking_error_m"]["mean"]
+    assert float(rows[1][3]) == pytest.approx(mean, rel=1e-9)  # results.json keeps 10 digits
+    assert len(rows[1][3]) > 10 and "…" not in text  # not the terminal table's 4 digits
