@@ -153,7 +153,7 @@ def _estimate(run_fn: Callable[[RunTask], object], task: RunTask, size: int, ex:
     par = getattr(ex, "workers", None)
     total = one * size / max(1, par or 1)
     when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
-    how = f"{par} at a time" if par else "one at a time; a cluster is faster"
+    how = f"{par} at a time" if par else "one at a time"
     return f"; about {when} (one run took {one:.1f} s here, {how})"
 
 

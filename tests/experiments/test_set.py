@@ -125,13 +125,19 @@ def test_tune_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None
     assert res.exit_code == 2 and "tune sets it" in res.output
 
 
-def test_compare_prints_the_run_count_and_an_estimate(fast_scenario: Path, tmp_path: Path) -> None:
-    out = tmp_path / "est"
-    args = ["compare", str(fast_scenario), "--controllers", "mpc,ampc", "--distributions"]
-    args += ["uniform,gaussian", "--peaks", "1,2,3", "--seeds", "2", "-j", "1", "-o", str(out)]
-    text = " ".join(_ok([*args, "--no-svg"]).split())
-    assert "24 runs on in-process" in text or "24 runs on local" in text, text
-    assert "; about " in text and "(one run took " in text
+def test_compare_prints_the_run_count_and_an_estimate(
+    fast_scenario: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import hilbench.cli.compare as cmp
+
+    args = ["compare", str(fast_scenario), "--controllers", "mpc", "--distributions", "uniform"]
+    args += ["--peaks", "1", "--seeds", "3", "-j", "1", "--no-svg"]
+    text = " ".join(_ok([*args, "-o", str(tmp_path / "a")]).split())
+    assert "3 runs on in-process" in text and "about" not in text  # small: no timing run
+    monkeypatch.setattr(cmp, "ESTIMATE_MIN_RUNS", 3)
+    text = " ".join(_ok([*args, "-o", str(tmp_path / "b")]).split())
+    assert "3 runs on in-process" in text, text
+    assert "; about " in text and "(one run took " in text and "one at a time" in text
 
 
 def test_sweep_writes_full_values_when_piped(fast_scenario: Path, tmp_path: Path) -> None:
