@@ -199,6 +199,11 @@ def render(
         _state(snap),
     )
     done, total = periods if periods is not None else (_seen(snap), None)
+    if snap.stopped and snap.caught_up:
+        # the run is over: the periods it ran are all of it (with duration_s null the total
+        # was the track's upper bound, and a finished run showed 67 % beside "stopped")
+        done = max(done, _seen(snap))
+        total = done
     bar = Table.grid(padding=(0, 2))
     bar.add_column(width=28)
     bar.add_column(no_wrap=True)

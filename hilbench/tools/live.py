@@ -298,6 +298,7 @@ class LiveMonitor:
         self._misses: dict[str, int] = {}
         self._stopped = False
         self._frozen = False
+        self._stop_wall: float | None = None
         self._wall: deque[tuple[float, Counter[str]]] = deque()
         self._sim: deque[tuple[int, Counter[str]]] = deque(maxlen=self.sim_periods + 2)
 
@@ -328,6 +329,7 @@ class LiveMonitor:
                 self._wall.popleft()
             if self._stopped:
                 self._frozen = True  # the run ended: keep the rates of its last window
+                self._stop_wall = now  # and the wall clock stops where the STOP was seen
         self._read_vcu()
         return self._snapshot(now)
 
@@ -485,5 +487,5 @@ class LiveMonitor:
             stopped=self._stopped,
             caught_up=self._log.eof,
             pending_bytes=self._log.pending,
-            wall_s=now - self._t0,
+            wall_s=(now if self._stop_wall is None else self._stop_wall) - self._t0,
         )

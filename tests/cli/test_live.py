@@ -171,7 +171,7 @@ def test_watch_a_finished_run(
     assert snap["frames"] == metrics["bus"]["frames"] and snap["stopped"]
     assert snap["overwritten"] == metrics["overwritten_commands"]
     res = CliRunner().invoke(app, ["watch", str(tmp_path / "nowhere")])
-    assert res.exit_code == 2 and "scenario" in res.output
+    assert res.exit_code == 2 and "no such run directory" in res.output
 
 
 def test_watch_live_on_a_terminal(
@@ -196,3 +196,29 @@ def test_render_before_the_log_exists(scenario: Path, tmp_path: Path) -> None:
         assert text.count("wall/s") == 1  # no frames yet: one column group
         assert re.search(r"sim time\s+-\s+\(period -\)", text)
         assert max(len(line) for line in text.splitlines()) <= width
+
+
+def test_a_finished_run_shows_a_full_bar_and_a_stopped_wall_clock(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """duration_s null: the bar's total is the track's upper bound while running; once the
+    STOP tick is read, the periods run are all of it, and the wall clock stops counting."""
+    path = tmp_path / "open.yaml"
+    path.write_text(SCENARIO.replace("duration_s: 2.0", "duration_s: null"), encoding="utf-8")
+    assert bench(path, tmp_path / "run", "--quiet")[0] == 0
+    scn = load_scenario(path)
+    t = [0.0]
+    mon = LiveMonitor(tmp_path / "run", scn, clock=lambda: t[0])
+    upper = mon.expected_periods
+    t[0] = 5.0
+    snap = mon.poll()
+    assert snap.stopped and snap.caught_up and snap.k is not None
+    assert upper is not None and upper > snap.k + 1  # the bound is above what ran
+    t[0] = 60.0
+    later = mon.poll()
+    assert later.wall_s == snap.wall_s == 5.0
+    con = Console(record=True, width=120, force_terminal=True, file=io.StringIO())
+    con.print(render(later, periods=(snap.k + 1, upper)))
+    text = con.export_text()
+    ran = snap.k + 1
+    assert f"{ran}/{ran} periods" in text and "5.0 s wall" in text
