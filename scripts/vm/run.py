@@ -136,8 +136,11 @@ def _find_vng(config: VMConfig) -> Path | None:
 
 
 def default_cached_dirs(repo: Path) -> tuple[Path, ...]:
-    """The project venv and the interpreter prefix it points to (``home`` in pyvenv.cfg)."""
-    venv = repo / ".venv"
+    """The project venv and the interpreter prefix it points to (``home`` in pyvenv.cfg).
+
+    A ``.venv`` that is a symlink (a git worktree sharing another checkout's venv) is named by
+    its target: that is where the guest's 9p mount of it is."""
+    venv = (repo / ".venv").resolve()
     cfg = venv / "pyvenv.cfg"
     if not cfg.exists():
         return ()
