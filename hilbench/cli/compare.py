@@ -100,7 +100,7 @@ def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list
     from rich.markup import escape
     from rich.table import Table
 
-    from hilbench.experiments.results import format_pct
+    from hilbench.experiments.results import format_pct, pct_significance
     from hilbench.experiments.stats import COMPARE_METRICS
 
     out: list[Table] = []
@@ -123,12 +123,14 @@ def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list
                     continue
                 val = _value_cell(e.get("value"), _CONSOLE.get(cm.key, ("", 1.0))[1])
                 pct = format_pct(e.get("pct"))
-                style = "green" if pct.startswith("-") else ("red" if pct.startswith("+") else "")
+                sig = pct_significance(e.get("pct"))  # colour only what is significant
+                style = {-1: "green", 1: "red"}.get(sig, "")
                 cells.append(f"{val}\n[{style}]{pct}[/]" if style else f"{val}\n{pct}")
             t.add_row(*cells)
         t.caption = (
             "e_y tracking, e_r yaw-rate, e_b sideslip error. Top: mean over seeds ± 95 % t "
-            f"half-width; below: % vs {baseline} paired by seed ± 95 % t half-width"
+            f"half-width; below: % vs {baseline} paired by seed ± 95 % t half-width, "
+            "coloured only when its interval excludes 0 (green lower, red higher)"
         )
         out.append(t)
     return out

@@ -25,6 +25,7 @@ __all__ = [
     "key_metrics",
     "load_results",
     "markdown_table",
+    "pct_significance",
     "write_csv",
     "write_json",
 ]
@@ -116,6 +117,20 @@ def format_interval(entry: Mapping[str, object], digits: int = 4) -> str:
     if isinstance(hi, int | float):
         text += f" ± {hi - mean:.2g}"
     return text
+
+
+def pct_significance(entry: object) -> int:
+    """-1 / +1 when the 95 % interval of a paired % change lies wholly below / above 0, else 0
+    (no entry, the baseline itself, or an interval that contains 0: not significant)."""
+    if not isinstance(entry, Mapping):
+        return 0
+    mean, lo, hi = entry.get("mean"), entry.get("lo"), entry.get("hi")
+    if not isinstance(mean, int | float) or not isinstance(hi, int | float):
+        return 0
+    low = lo if isinstance(lo, int | float) else 2 * mean - hi
+    if not (math.isfinite(low) and math.isfinite(hi)):
+        return 0
+    return -1 if hi < 0 else (1 if low > 0 else 0)
 
 
 def format_pct(entry: object) -> str:

@@ -14,7 +14,13 @@ from matplotlib.figure import Figure
 
 from hilbench.errors import ConfigError, HilbenchError
 from hilbench.experiments.matrix import cell_name
-from hilbench.experiments.results import KEY_COLUMNS, format_interval, format_pct, key_metrics
+from hilbench.experiments.results import (
+    KEY_COLUMNS,
+    format_interval,
+    format_pct,
+    key_metrics,
+    pct_significance,
+)
 from hilbench.experiments.stats import COMPARE_METRICS
 from hilbench.report.figures import (
     fig_convergence,
@@ -28,7 +34,7 @@ from hilbench.report.figures import (
     fig_traces,
     save_figure,
 )
-from hilbench.report.html import HtmlReport
+from hilbench.report.html import Cell, HtmlReport
 from hilbench.report.traces import Trace, load_trace
 from hilbench.scenario import Scenario, load_scenario
 from hilbench.scenario.load import set_lines
@@ -94,10 +100,20 @@ def _pct_rows(table: Sequence[Mapping[str, object]]) -> list[list[object]]:
         for cm in COMPARE_METRICS:
             e = r.get(cm.key)
             v = e.get("value") if isinstance(e, Mapping) else None
-            row.append(format_interval(v) if isinstance(v, Mapping) else "")
-            row.append(format_pct(e.get("pct")) if isinstance(e, Mapping) else "-")
+            pct = e.get("pct") if isinstance(e, Mapping) else None
+            sig = pct_significance(pct)
+            text = (format_interval(v) if isinstance(v, Mapping) else "") + "\n" + format_pct(pct)
+            row.append(Cell(text, {-1: "neg", 1: "pos"}.get(sig, "")))
         rows.append(row)
     return rows
+
+
+#: How the comparison tables colour a cell (the same rule on the console).
+SIGNIFICANCE_RULE = (
+    "Colour marks a significant change only: green when the whole 95 % interval of the "
+    "paired % change is below 0 (less error than the baseline), red when it is above 0; a "
+    "cell whose interval contains 0 is not coloured."
+)
 
 
 def _headline(doc: Mapping[str, object]) -> tuple[str, object]:
@@ -177,7 +193,11 @@ def build_compare_report(
     )
     head = ["distribution", "peak [Ts]", "controller", "seeds"]
     for cm in COMPARE_METRICS:
-        head += [f"{cm.label} [{cm.unit}]", f"% vs {baseline}"]
+        head += [f"{cm.label} [{cm.unit}] / % vs {baseline}"]
+    h.paragraph(
+        "Each cell: the value (mean ± 95 % half-width), below it the paired % change vs "
+        f"{baseline}. {SIGNIFICANCE_RULE}"
+    )
     h.table(head, _pct_rows(head_rows))
     h.heading("All cells")
     h.table(head, _pct_rows(table))
@@ -263,10 +283,29 @@ def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Pat
     if (run_dir / "scenario.yaml").is_file():
         _echo_sets(page, set_lines((run_dir / "scenario.yaml").read_text(encoding="utf-8")))
     km = key_metrics(metrics)
-    h.table(
+    h.table(  # the rows metrics.json has (a bench run has no relaxations, a sim no bus)
         ["metric", "value"],
-        [[c, "" if km[c] is None else f"{km[c]:.6g}"] for c, _, _ in KEY_COLUMNS],
+        [[c, f"{km[c]:.6g}"] for c, _, _ in KEY_COLUMNS if km[c] is not None],
     )
+    bus = metrics.get("bus")
+    if isinstance(bus, Mapping):
+        h.heading("Bus")
+        rows = [
+            [label, bus.get(key)]
+            for key, label in (
+                ("interface", "interface"),
+                ("clock", "clock"),
+                ("frames", "frames in bus.log"),
+                ("crc_errors", "CRC errors"),
+                ("counter_errors", "alive-counter errors"),
+                ("foreign_frames", "foreign frames"),
+            )
+            if key in bus
+        ]
+        h.table(["", "value"], rows)
+        by_name = bus.get("frames_by_name")
+        if isinstance(by_name, Mapping):
+            h.table(["frame", "count"], [[k, v] for k, v in sorted(by_name.items())])
     secs = metrics.get("sections")
     if isinstance(secs, Mapping):
         rows = []

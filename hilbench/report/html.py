@@ -12,18 +12,30 @@ from __future__ import annotations
 import base64
 import html
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
-__all__ = ["HtmlReport"]
+__all__ = ["Cell", "HtmlReport"]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A table cell with a CSS class (``neg``: green, ``pos``: red) and line breaks at ``\n``.
+
+    Plain values are never coloured: the caller decides what is significant."""
+
+    text: str
+    cls: str = ""
+
 
 _CSS = """
 body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:2em auto;max-width:72em;
 padding:0 1em;color:#222}
 h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ddd;padding-bottom:.2em;
 margin-top:2em}
-table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
+table{border-collapse:collapse;font-size:.85em;margin:.5em 0}.wide{overflow-x:auto}
 th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}td{white-space:nowrap}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
@@ -42,6 +54,7 @@ window.addEventListener('load', function () {
   var s = document.getElementById('img-status');
   s.setAttribute('data-total', String(imgs.length));
   s.setAttribute('data-broken', String(broken));
+  s.setAttribute('data-page-width', String(document.documentElement.scrollWidth));
   s.textContent = imgs.length + ' figures, ' + broken + ' failed to load';
 });
 """
@@ -66,14 +79,16 @@ class HtmlReport:
         for row in rows:
             cells = []
             for c in row:
-                text = html.escape(str(c))
-                cls = ""
-                if isinstance(c, str) and c.endswith("%") and c[:1] in "+-":
-                    cls = ' class="neg"' if c.startswith("-") else ' class="pos"'
+                if isinstance(c, Cell):
+                    text = "<br>".join(html.escape(part) for part in c.text.split("\n"))
+                    cls = f' class="{c.cls}"' if c.cls else ""
+                else:
+                    text, cls = html.escape(str(c)), ""
                 cells.append(f"<td{cls}>{text}</td>")
             body.append("<tr>" + "".join(cells) + "</tr>")
         self._parts.append(
-            f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+            f'<div class="wide"><table><thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table></div>"
         )
 
     def image(self, png: bytes, caption: str, *, alt: str | None = None) -> None:

@@ -1,0 +1,134 @@
+"""Report tables: colour only significant changes (and say the rule), fit 1024 px, show what
+metrics.json has (no relaxations row for a bench run, its bus counts)."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from hilbench.cli.app import app
+from hilbench.experiments.results import pct_significance
+from hilbench.report.html import Cell, HtmlReport
+from tests.experiments.conftest import write_fast
+
+from .test_report import _chromium
+
+runner = CliRunner()
+
+
+def test_significance_is_an_interval_that_excludes_zero() -> None:
+    assert pct_significance({"mean": -5.0, "lo": -8.0, "hi": -2.0}) == -1
+    assert pct_significance({"mean": 5.0, "lo": 2.0, "hi": 8.0}) == 1
+    assert pct_significance({"mean": -5.0, "lo": -12.0, "hi": 2.0}) == 0
+    assert pct_significance({"mean": -5.0, "hi": 1.0}) == 0  # symmetric: lo = -11
+    assert pct_significance({"mean": -5.0, "hi": -1.0}) == -1
+    assert pct_significance(None) == 0 and pct_significance({"mean": float("nan")}) == 0
+
+
+def test_only_cells_are_coloured() -> None:
+    h = HtmlReport("t")
+    h.table(["a", "b"], [["-5.0 %", Cell("1.0\n-5.0 ± 1.0 %", "neg")]])
+    html = h.render()
+    assert "<td>-5.0 %</td>" in html and '<td class="neg">1.0<br>-5.0 ± 1.0 %</td>' in html
+
+
+def _chromium_dom(page: Path, shot: Path) -> str:
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium not installed (Debian package 'chromium')")
+    common = [
+        exe,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        "--disable-dev-shm-usage",
+        "--window-size=1024,900",
+        "--run-all-compositor-stages-before-draw",
+        "--virtual-time-budget=5000",
+    ]
+    for extra in (["--dump-dom"], [f"--screenshot={shot}"]):
+        profile = shot.parent / f"profile-{extra[0][2:8]}"
+        res = subprocess.run(
+            [*common, f"--user-data-dir={profile}", *extra, page.as_uri()],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert res.returncode == 0, res.stderr[-2000:]
+        if extra == ["--dump-dom"]:
+            dom = res.stdout
+    assert shot.stat().st_size > 10_000  # the screenshot the issue asks to see
+    return dom
+
+
+def test_compare_report_colours_significant_cells_and_fits_1024(tmp_path: Path) -> None:
+    scn = write_fast(tmp_path)
+    out = tmp_path / "cmp"
+    res = runner.invoke(
+        app,
+        [
+            "compare",
+            str(scn),
+            "--controllers",
+            "mpc,ampc,um-ampc",
+            "--distributions",
+            "uniform",
+            "--peaks",
+            "2",
+            "--seeds",
+            "3",
+            "-j",
+            "1",
+            "-o",
+            str(out),
+            "--no-svg",
+            "-q",
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    want = {"neg": 0, "pos": 0}
+    for row in doc["table"]:
+        for key, e in row.items():
+            if isinstance(e, dict) and "pct" in e:
+                sig = pct_significance(e["pct"])
+                if sig:
+                    want["neg" if sig < 0 else "pos"] += 1
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "Colour marks a significant change only" in html
+    # the headline and the all-cells tables hold the same (one distribution, one peak) rows
+    assert html.count('<td class="neg">') == 2 * want["neg"]
+    assert html.count('<td class="pos">') == 2 * want["pos"]
+    shot = tmp_path / "compare-report.png"
+    dom = _chromium_dom(out / "report.html", shot)
+    width = re.search(r'data-page-width="(\d+)"', dom)
+    assert width is not None and int(width.group(1)) <= 1024
+
+
+def test_bench_run_report_matches_its_metrics(tmp_path: Path) -> None:
+    scn = write_fast(tmp_path)
+    out = tmp_path / "bench"
+    res = runner.invoke(app, ["run", str(scn), "-i", "virtual", "-o", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert "relaxations" not in metrics
+    res = runner.invoke(app, ["report", str(out), "--no-svg"])
+    assert res.exit_code == 0, res.output
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "<td>relaxations</td>" not in html
+    assert "<h2>Bus</h2>" in html
+    bus = metrics["bus"]
+    assert f"<td>frames in bus.log</td><td>{bus['frames']}</td>" in html
+    assert f"<td>CRC errors</td><td>{bus['crc_errors']}</td>" in html
+    n = bus["frames_by_name"]["SBW_TargetAngle"]
+    assert f"<td>SBW_TargetAngle</td><td>{n}</td>" in html
