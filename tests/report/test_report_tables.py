@@ -99,7 +99,7 @@ def test_compare_report_colours_significant_cells_and_fits_1024(tmp_path: Path) 
     doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
     want = {"neg": 0, "pos": 0}
     for row in doc["table"]:
-        for key, e in row.items():
+        for e in row.values():
             if isinstance(e, dict) and "pct" in e:
                 sig = pct_significance(e["pct"])
                 if sig:
