@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import importlib.util
 import io
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from enum import StrEnum
@@ -120,9 +120,23 @@ class _Mf4Writer(can.MF4Writer):
 
     BATCH = 4096
 
-    def __init__(self, file: Path, *, start_s: float, database: Path | None) -> None:
+    def __init__(
+        self,
+        file: Path,
+        *,
+        start_s: float,
+        database: Path | None,
+        comments: Sequence[str] = (),
+    ) -> None:
         super().__init__(file, database=database)
         self._mdf.header.start_time = datetime.fromtimestamp(start_s, tz=UTC)
+        # the header says what wrote the file and from what, not python-can's empty defaults
+        header = self._mdf.header
+        header.comment = "\n".join(comments)  # first: it replaces the common properties
+        header.author = f"hilbench {__version__}"
+        header.project = "hilbench"
+        header.subject = comments[0] if comments else "hilbench export"
+
         self._start_time = self.last_timestamp = start_s
         from can.io.mf4 import STD_DTYPE  # defined only when asammdf imports
 
@@ -240,7 +254,8 @@ def _open_writer(
     if fmt is ExportFormat.BLF:
         return can.BLFWriter(target), None
     _require_mf4()
-    return _Mf4Writer(target, start_s=start, database=dbc), None
+    comments = _comments(log, channels, db, summary.ids)
+    return _Mf4Writer(target, start_s=start, database=dbc, comments=comments), None
 
 
 def export_log(
