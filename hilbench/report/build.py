@@ -201,11 +201,19 @@ def build_compare_report(
     h.table(head, _pct_rows(head_rows))
     h.heading("All cells")
     h.table(head, _pct_rows(table))
-    page.add(
-        fig_errors_vs_peak(table, title="Fig. 5: errors against the delay peak (95 % t-intervals)"),
-        "fig05_errors_vs_peak",
-        "Fig. 5: mean tracking error and mean yaw-rate error against the delay peak.",
-    )
+    if len(peaks) > 1:
+        page.add(
+            fig_errors_vs_peak(
+                table, title="Fig. 5: errors against the delay peak (95 % t-intervals)"
+            ),
+            "fig05_errors_vs_peak",
+            "Fig. 5: mean tracking error and mean yaw-rate error against the delay peak.",
+        )
+    else:  # one point per line is no plot of a trend
+        h.paragraph(
+            f"Fig. 5 (errors against the delay peak) needs two or more peaks; this comparison "
+            f"ran one ({peaks[0]} Ts): run compare with e.g. --peaks 1,2,3."
+        )
     out_tr = {
         f"peak {p} Ts": t for p in peaks if (t := _trace(rep_dir(dist0, p, baseline))) is not None
     }

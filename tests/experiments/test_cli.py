@@ -54,7 +54,8 @@ def test_compare_small_matrix(fast_scenario: Path, tmp_path: Path) -> None:
     assert float(rows[0]["tracking_mean_m"]) > 0
     assert (out / "results.md").read_text(encoding="utf-8").count("| uniform |") == 2
     figs = {p.name for p in (out / "figures").iterdir()}
-    assert {"fig05_errors_vs_peak.png", "fig13_16_traces.png", "fig03_timeline.png"} <= figs
+    assert {"fig13_16_traces.png", "fig03_timeline.png"} <= figs
+    assert "fig05_errors_vs_peak.png" not in figs  # one peak: no trend to plot (the page says)
     assert not any(n.endswith(".svg") for n in figs)
 
 

@@ -106,6 +106,8 @@ def test_compare_report_colours_significant_cells_and_fits_1024(tmp_path: Path) 
                     want["neg" if sig < 0 else "pos"] += 1
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "Colour marks a significant change only" in html
+    assert "Fig. 5 (errors against the delay peak) needs two or more peaks" in html
+    assert not (out / "figures" / "fig05_errors_vs_peak.png").exists()
     # the headline and the all-cells tables hold the same (one distribution, one peak) rows
     assert html.count('<td class="neg">') == 2 * want["neg"]
     assert html.count('<td class="pos">') == 2 * want["pos"]
