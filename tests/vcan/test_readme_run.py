@@ -13,16 +13,23 @@ import shlex
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from .conftest import ROOT
 
 
 def _readme_command() -> list[str]:
     lines = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
-    hits = [ln.strip() for ln in lines if "hilbench run" in ln and "-c vcan0" in ln]
+    hits = [
+        ln.strip()
+        for ln in lines
+        if ln.strip().startswith(".venv/bin/hilbench run ") and ln.strip().endswith("-c vcan0")
+    ]
     assert hits, "README.md has no `hilbench run ... -c vcan0` line"
     return shlex.split(hits[0])
 
 
+@pytest.mark.timeout(2400)  # one whole bench run under software emulation
 def test_readme_vcan0_run_passes_unmodified(tmp_path: Path) -> None:
     argv = _readme_command()
     assert argv == [
