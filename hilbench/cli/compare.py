@@ -9,14 +9,25 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import ForceOpt, OutOpt, QuietOpt, ScenarioArg, console, guarded
+from hilbench.cli.common import (
+    ForceOpt,
+    QuietOpt,
+    ScenarioArg,
+    SetOpt,
+    build_report,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+)
 from hilbench.cli.outdir import run_name, staged
+from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
     from rich.progress import Progress
     from rich.table import Table
 
-    from hilbench.experiments.tasks import RunRecord
+    from hilbench.experiments.tasks import RunRecord, RunTask
 
 __all__ = ["ExecutorOpt", "SvgOpt", "WorkersOpt", "compare", "compare_tables", "run_progress"]
 
@@ -91,7 +102,7 @@ def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list
     from rich.markup import escape
     from rich.table import Table
 
-    from hilbench.experiments.results import format_pct
+    from hilbench.experiments.results import format_pct, pct_significance
     from hilbench.experiments.stats import COMPARE_METRICS
 
     out: list[Table] = []
@@ -114,15 +125,40 @@ def compare_tables(table: Sequence[Mapping[str, object]], baseline: str) -> list
                     continue
                 val = _value_cell(e.get("value"), _CONSOLE.get(cm.key, ("", 1.0))[1])
                 pct = format_pct(e.get("pct"))
-                style = "green" if pct.startswith("-") else ("red" if pct.startswith("+") else "")
+                sig = pct_significance(e.get("pct"))  # colour only what is significant
+                style = {-1: "green", 1: "red"}.get(sig, "")
                 cells.append(f"{val}\n[{style}]{pct}[/]" if style else f"{val}\n{pct}")
             t.add_row(*cells)
         t.caption = (
             "e_y tracking, e_r yaw-rate, e_b sideslip error. Top: mean over seeds ± 95 % t "
-            f"half-width; below: % vs {baseline} paired by seed ± 95 % t half-width"
+            f"half-width; below: % vs {baseline} paired by seed ± 95 % t half-width, "
+            "coloured only when its interval excludes 0 (green lower, red higher)"
         )
         out.append(t)
     return out
+
+
+#: Below this many runs ``compare`` gives no estimate (timing one run would cost too much).
+ESTIMATE_MIN_RUNS = 20
+
+
+def _estimate(run_fn: Callable[[RunTask], object], task: RunTask, size: int, ex: object) -> str:
+    """``; about 12 min (one run took 2.1 s here)``: one run of the matrix timed in this
+    process (its result is not kept), times the runs, over the parallel workers (a Dask
+    cluster: unknown, so the serial figure).  Empty for small matrices."""
+    import dataclasses
+    import time
+
+    if size < ESTIMATE_MIN_RUNS:
+        return ""
+    t0 = time.perf_counter()
+    run_fn(dataclasses.replace(task, out_dir=None))
+    one = time.perf_counter() - t0
+    par = getattr(ex, "workers", None)
+    total = one * size / max(1, par or 1)
+    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
+    how = f"{par} at a time" if par else "one at a time"
+    return f"; about {when} (one run took {one:.1f} s here, {how})"
 
 
 def _on_record(bar: Progress, task_id: object) -> Callable[[RunRecord], None]:
@@ -154,7 +190,10 @@ def compare(
     ] = None,
     workers: WorkersOpt = None,
     executor: ExecutorOpt = "local",
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/<name>-compare"))
+    ] = None,
+    set_: SetOpt = None,
     bus: Annotated[
         str | None,
         typer.Option("--bus", help="Run on the bench over this bus (virtual, socketcan, ...)."),
@@ -169,9 +208,20 @@ def compare(
     from hilbench.experiments.matrix import CompareMatrix
     from hilbench.experiments.tasks import run_function
     from hilbench.scenario import load_scenario
+    from hilbench.scenario.load import format_override
 
     run_fn = run_function(bus)
-    scn = load_scenario(scenario)
+    sets = parse_sets(set_)
+    axes = {
+        "controller.kind": "--controllers",
+        "delay.kind": "--distributions",
+        "delay.peak_ts": "--peaks",
+        "seed": "--base-seed",
+    }
+    for path in sets:
+        if path in axes:
+            raise ConfigError(f"--set {path}: compare varies it; use {axes[path]}")
+    scn = load_scenario(scenario, overrides=sets)
     matrix = CompareMatrix.from_options(
         controllers=controllers,
         distributions=distributions,
@@ -181,10 +231,14 @@ def compare(
     )
     out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-compare"
     with staged(out_dir, force=force, keep=("results.json",)) as stage:
-        plan = plan_compare(scenario, matrix, stage, bus=bus)
+        plan = plan_compare(scenario, matrix, stage, bus=bus, base_overrides=tuple(sets.items()))
         with make_executor(executor, workers) as ex:
             if not quiet:
-                console.print(f"{matrix.size} runs on {ex.name} -> {out_dir}")
+                console.print(
+                    f"{matrix.size} runs on {ex.name} -> {out_dir}"
+                    f"{_estimate(run_fn, plan[0].task, matrix.size, ex)}",
+                    highlight=False,
+                )
             with run_progress(quiet, "compare") as bar:
                 tid = bar.add_task("runs", total=matrix.size)
                 result = run_compare(
@@ -195,13 +249,15 @@ def compare(
                     run_fn=run_fn,
                     plan=plan,
                     on_record=_on_record(bar, tid),
+                    sets=[format_override(k, v) for k, v in sets.items()],
                 )
-        from hilbench.report import build_compare_report
-
-        build_compare_report(result.document(), stage, formats=("png", "svg") if svg else ("png",))
-    report = out_dir / "report.html"
+        built = build_report(
+            "compare", result.document(), stage, formats=("png", "svg") if svg else ("png",)
+        )
+    report = None if built is None else out_dir / built.relative_to(stage)
     if not quiet:
         for t in compare_tables(result.table, matrix.baseline):
             console.print(t)
     console.print(f"results: [bold]{out_dir / 'results.json'}[/], {out_dir / 'results.csv'}")
-    console.print(f"report: [bold]{report}[/]")
+    if report is not None:
+        console.print(f"report: [bold]{report}[/]")

@@ -30,7 +30,7 @@ from rich.text import Text
 
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
-from hilbench.errors import HilbenchError, InputError, ScenarioError
+from hilbench.errors import ConfigError, HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
     from hilbench.nodes.context import BenchContext
@@ -199,6 +199,11 @@ def render(
         _state(snap),
     )
     done, total = periods if periods is not None else (_seen(snap), None)
+    if snap.stopped and snap.caught_up:
+        # the run is over: the periods it ran are all of it (with duration_s null the total
+        # was the track's upper bound, and a finished run showed 67 % beside "stopped")
+        done = max(done, _seen(snap))
+        total = done
     bar = Table.grid(padding=(0, 2))
     bar.add_column(width=28)
     bar.add_column(no_wrap=True)
@@ -412,7 +417,12 @@ def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> No
 @guarded
 def watch(
     run_dir: Annotated[
-        Path, typer.Argument(help="Run directory (bus.log, vcu.csv, scenario.yaml).")
+        Path,
+        typer.Argument(
+            help="Run directory (bus.log, vcu.csv, scenario.yaml).",
+            metavar="RUN_DIR",
+            show_default=False,
+        ),
     ],
     *,
     scenario: Annotated[
@@ -442,6 +452,8 @@ def watch(
     from hilbench.sim.runner import build_codec
     from hilbench.tools.live import LiveMonitor
 
+    if not run_dir.is_dir():
+        raise ConfigError(f"{run_dir}: no such run directory (expected a run's --out directory)")
     scn_path = scenario if scenario is not None else run_dir / "scenario.yaml"
     if not scn_path.is_file():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")

@@ -11,14 +11,19 @@ import typer
 from hilbench.cli.common import ForceOpt, JsonOpt, QuietOpt, console, guarded
 from hilbench.cli.outdir import staged
 from hilbench.cli.sim import metrics_table
-from hilbench.errors import ScenarioError
+from hilbench.errors import ConfigError, ScenarioError
 
 __all__ = ["replay"]
 
 
 @guarded
 def replay(
-    log: Annotated[Path, typer.Argument(help="candump -L log (bus.log, or candump's own).")],
+    log: Annotated[
+        Path,
+        typer.Argument(
+            help="candump -L log (bus.log, or candump's own).", metavar="LOG", show_default=False
+        ),
+    ],
     *,
     scenario: Annotated[
         Path | None,
@@ -49,6 +54,10 @@ def replay(
     from hilbench.replay.decode import check_decoded, read_vcu_csv_checked
     from hilbench.scenario import load_scenario
 
+    if not log.exists():
+        raise ConfigError(f"{log}: no such log (expected a candump -L file, e.g. RUN/bus.log)")
+    if not log.is_file():
+        raise ConfigError(f"{log}: expected a candump -L log file, got a directory")
     open_input(log, "candump -L log", LOG_MB).close()
     scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"
     if not scn_path.exists():

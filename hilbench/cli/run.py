@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from functools import partial
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -15,8 +16,11 @@ from hilbench.cli.common import (
     QuietOpt,
     ScenarioArg,
     SeedOpt,
+    SetOpt,
     console,
     guarded,
+    parse_sets,
+    seed_and_sets,
 )
 from hilbench.cli.live import live_view
 from hilbench.cli.node import ChannelOpt, InterfaceOpt, check_channel
@@ -32,11 +36,22 @@ def run(
     *,
     out: OutOpt = None,
     seed: SeedOpt = None,
+    set_: SetOpt = None,
     interface: InterfaceOpt = "auto",
     channel: ChannelOpt = "vcan0",
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
     force: ForceOpt = False,
+    ready_timeout: Annotated[
+        float,
+        typer.Option(
+            "--ready-timeout",
+            metavar="SECONDS",
+            min=1.0,
+            help="Longest the nodes may take to start while they make progress (a node "
+            "whose CPU time stands still for 30 s fails at once).",
+        ),
+    ] = 600.0,
 ) -> None:
     """Run SCENARIO on the bench: VCU, gateway and SBW/plant nodes over CAN.
 
@@ -52,8 +67,8 @@ def run(
     from hilbench.tools.live import LiveMonitor
 
     check_channel(channel)
-    overrides: dict[str, object] = {} if seed is None else {"seed": seed}
-    scn = load_scenario(scenario, overrides=overrides)
+    sets = parse_sets(set_)
+    scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     iface = scn.bus.interface if interface == "auto" else interface
     out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-run-{scn.seed}"
     show = not (quiet or json_out)
@@ -77,7 +92,14 @@ def run(
     preflight(scn, iface, channel, base_dir)
     with staged(out_dir, force=force, in_place=True) as stage:  # watch follows its bus.log
         bench = partial(
-            run_bench, scn, out_dir=stage, base_dir=base_dir, interface=iface, channel=channel
+            run_bench,
+            scn,
+            out_dir=stage,
+            base_dir=base_dir,
+            interface=iface,
+            channel=channel,
+            set_by=sets,
+            ready_timeout_s=ready_timeout,
         )
         if not show:
             res = bench(announce=announce)

@@ -4,19 +4,22 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from hilbench.cli.common import (
     ForceOpt,
     JsonOpt,
-    OutOpt,
     QuietOpt,
     ScenarioArg,
     SeedOpt,
+    SetOpt,
     console,
     guarded,
+    out_help,
+    parse_sets,
+    seed_and_sets,
 )
 from hilbench.cli.outdir import run_name, staged
 
@@ -31,7 +34,7 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
     from rich.table import Table
 
     t = Table(title=title, show_header=True, header_style="bold")
-    t.add_column("metric")
+    t.add_column("metric [unit]")
     t.add_column("mean", justify="right")
     t.add_column("peak", justify="right")
     t.add_column("rms", justify="right")
@@ -58,8 +61,9 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
         )
     t.caption = (
         f"controller {m.get('controller')}, seed {m.get('seed')}, "
-        f"solver failures {m.get('solver_failures')}, "
-        f"overwritten commands {m.get('overwritten_commands')}"
+        f"solver failures {m.get('solver_failures')}; "
+        f"overwritten commands {m.get('overwritten_commands')} (reached the SBW, replaced by a "
+        "newer one before a cycle start applied them; docs/metrics.md)"
     )
     return t
 
@@ -68,8 +72,11 @@ def metrics_table(m: dict[str, object], title: str) -> Table:
 def sim(
     scenario: ScenarioArg,
     *,
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/<name>-sim-<seed>"))
+    ] = None,
     seed: SeedOpt = None,
+    set_: SetOpt = None,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
     force: ForceOpt = False,
@@ -90,8 +97,8 @@ def sim(
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import simulate
 
-    overrides = {} if seed is None else {"seed": seed}
-    scn = load_scenario(scenario, overrides=overrides)
+    sets = parse_sets(set_)
+    scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-sim-{scn.seed}"
     show = not (quiet or json_out)
     with (
@@ -118,6 +125,7 @@ def sim(
             include_timing=not reproducible,
             bus_quantisation=bus_quantisation,
             progress=tick,
+            set_by=sets,
         )
     if json_out:
         typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))

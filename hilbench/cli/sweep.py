@@ -7,9 +7,19 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import ForceOpt, OutOpt, QuietOpt, console, guarded
+from hilbench.cli.common import (
+    ForceOpt,
+    QuietOpt,
+    SetOpt,
+    build_report,
+    console,
+    guarded,
+    out_help,
+    parse_sets,
+)
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
 from hilbench.cli.outdir import run_name, staged
+from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -17,7 +27,7 @@ if TYPE_CHECKING:
     from hilbench.experiments.sweep import SweepResult
     from hilbench.experiments.tasks import RunRecord
 
-__all__ = ["sweep", "sweep_table"]
+__all__ = ["sweep", "sweep_table", "sweep_tsv"]
 
 _SHOWN = (
     ("tracking_mean_m", "tracking mean [m]"),
@@ -54,13 +64,33 @@ def sweep_table(res: SweepResult) -> Table:
     return t
 
 
+def sweep_tsv(res: SweepResult) -> str:
+    """The same rows as :func:`sweep_table`, tab-separated with full values (for a pipe or a
+    file: a rich table there is cut to 80 columns and its cells to ``0.0038…``)."""
+    from hilbench.experiments.results import key_metrics
+
+    head = ["run", "seed", *res.params, *(label for _, label in _SHOWN)]
+    lines = ["\t".join(head)]
+    for r in res.runs:
+        m = r["metrics"]
+        km = key_metrics(m) if isinstance(m, dict) else {}
+        vals = [km.get(c) for c, _ in _SHOWN]
+        cells = [str(r["index"]), str(r["seed"]), *(f"{r.get(p)}" for p in res.params)]
+        cells += ["" if v is None else repr(v) for v in vals]
+        lines.append("\t".join(cells))
+    return "\n".join(lines)
+
+
 @guarded
 def sweep(
     sweep_file: Annotated[
-        Path, typer.Argument(help="Sweep YAML file.", metavar="SWEEP.yaml", show_default=False)
+        Path, typer.Argument(help="Sweep YAML file.", metavar="SWEEP_FILE", show_default=False)
     ],
     *,
-    out: OutOpt = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help=out_help("runs/sweep-<name>"))
+    ] = None,
+    set_: SetOpt = None,
     workers: WorkersOpt = None,
     executor: ExecutorOpt = "local",
     traces: Annotated[
@@ -75,8 +105,16 @@ def sweep(
     from hilbench.experiments.executors import make_executor
     from hilbench.experiments.sweep import expand_sweep, load_sweep, run_sweep
     from hilbench.experiments.tasks import run_sim_task
+    from hilbench.scenario.load import format_override
 
     spec = load_sweep(sweep_file)
+    sets = parse_sets(set_)
+    if sets:
+        swept = {*spec.swept(), *spec.link}
+        for path in sets:
+            if path in swept:
+                raise ConfigError(f"--set {path}: {sweep_file} sweeps it")
+        spec = spec.model_copy(update={"overrides": {**spec.overrides, **sets}})
     name = spec.name or sweep_file.stem
     out_dir = out if out is not None else Path("runs") / f"sweep-{run_name(name)}"
     with staged(out_dir, force=force, keep=("results.json",)) as stage:
@@ -98,17 +136,22 @@ def sweep(
                     executor=ex,
                     run_fn=run_sim_task,
                     on_record=tick,
+                    sets=[format_override(k, v) for k, v in sets.items()],
                 )
         from hilbench.experiments.results import load_results
-        from hilbench.report import build_sweep_report
 
-        build_sweep_report(
+        built = build_report(
+            "sweep",
             load_results(stage / "results.json"),
             stage,
             formats=("png", "svg") if svg else ("png",),
         )
-    report = out_dir / "report.html"
+    report = None if built is None else out_dir / built.relative_to(stage)
     if not quiet:
-        console.print(sweep_table(res))
+        if console.is_terminal:
+            console.print(sweep_table(res))
+        else:
+            typer.echo(sweep_tsv(res))
     console.print(f"results: [bold]{out_dir / 'results.csv'}[/], {out_dir / 'results.json'}")
-    console.print(f"report: [bold]{report}[/]")
+    if report is not None:
+        console.print(f"report: [bold]{report}[/]")

@@ -14,7 +14,13 @@ from matplotlib.figure import Figure
 
 from hilbench.errors import ConfigError, HilbenchError
 from hilbench.experiments.matrix import cell_name
-from hilbench.experiments.results import KEY_COLUMNS, format_interval, format_pct, key_metrics
+from hilbench.experiments.results import (
+    KEY_COLUMNS,
+    format_interval,
+    format_pct,
+    key_metrics,
+    pct_significance,
+)
 from hilbench.experiments.stats import COMPARE_METRICS
 from hilbench.report.figures import (
     fig_convergence,
@@ -28,9 +34,10 @@ from hilbench.report.figures import (
     fig_traces,
     save_figure,
 )
-from hilbench.report.html import HtmlReport
+from hilbench.report.html import Cell, HtmlReport
 from hilbench.report.traces import Trace, load_trace
 from hilbench.scenario import Scenario, load_scenario
+from hilbench.scenario.load import set_lines
 
 __all__ = [
     "build_compare_report",
@@ -93,10 +100,20 @@ def _pct_rows(table: Sequence[Mapping[str, object]]) -> list[list[object]]:
         for cm in COMPARE_METRICS:
             e = r.get(cm.key)
             v = e.get("value") if isinstance(e, Mapping) else None
-            row.append(format_interval(v) if isinstance(v, Mapping) else "")
-            row.append(format_pct(e.get("pct")) if isinstance(e, Mapping) else "-")
+            pct = e.get("pct") if isinstance(e, Mapping) else None
+            sig = pct_significance(pct)
+            text = (format_interval(v) if isinstance(v, Mapping) else "") + "\n" + format_pct(pct)
+            row.append(Cell(text, {-1: "neg", 1: "pos"}.get(sig, "")))
         rows.append(row)
     return rows
+
+
+#: How the comparison tables colour a cell (the same rule on the console).
+SIGNIFICANCE_RULE = (
+    "Colour marks a significant change only: green when the whole 95 % interval of the "
+    "paired % change is below 0 (less error than the baseline), red when it is above 0; a "
+    "cell whose interval contains 0 is not coloured."
+)
 
 
 def _headline(doc: Mapping[str, object]) -> tuple[str, object]:
@@ -115,6 +132,12 @@ def _headline(doc: Mapping[str, object]) -> tuple[str, object]:
     except HilbenchError:
         pass
     return dists[0], max(peaks)
+
+
+def _echo_sets(page: _Page, sets: object) -> None:
+    """The command line's ``--set`` overrides, one paragraph (nothing when there are none)."""
+    if isinstance(sets, list | tuple) and sets:
+        page.html.paragraph("Set on the command line: " + ", ".join(f"--set {x}" for x in sets))
 
 
 def build_compare_report(
@@ -139,6 +162,7 @@ def build_compare_report(
         f"peaks {', '.join(str(p) for p in peaks)} Ts; {matrix['seeds']} seeds from "
         f"{matrix['base_seed']}. Executor: {meta.get('executor')}."
     )
+    _echo_sets(page, meta.get("set"))
     h.paragraph(
         "Values: mean over seeds ± half-width of the two-sided 95 % Student-t interval. "
         f"% vs {baseline}: paired by seed (both runs see the same delay draws): the mean of "
@@ -169,15 +193,27 @@ def build_compare_report(
     )
     head = ["distribution", "peak [Ts]", "controller", "seeds"]
     for cm in COMPARE_METRICS:
-        head += [f"{cm.label} [{cm.unit}]", f"% vs {baseline}"]
+        head += [f"{cm.label} [{cm.unit}] / % vs {baseline}"]
+    h.paragraph(
+        "Each cell: the value (mean ± 95 % half-width), below it the paired % change vs "
+        f"{baseline}. {SIGNIFICANCE_RULE}"
+    )
     h.table(head, _pct_rows(head_rows))
     h.heading("All cells")
     h.table(head, _pct_rows(table))
-    page.add(
-        fig_errors_vs_peak(table, title="Fig. 5: errors against the delay peak (95 % t-intervals)"),
-        "fig05_errors_vs_peak",
-        "Fig. 5: mean tracking error and mean yaw-rate error against the delay peak.",
-    )
+    if len(peaks) > 1:
+        page.add(
+            fig_errors_vs_peak(
+                table, title="Fig. 5: errors against the delay peak (95 % t-intervals)"
+            ),
+            "fig05_errors_vs_peak",
+            "Fig. 5: mean tracking error and mean yaw-rate error against the delay peak.",
+        )
+    else:  # one point per line is no plot of a trend
+        h.paragraph(
+            f"Fig. 5 (errors against the delay peak) needs two or more peaks; this comparison "
+            f"ran one ({peaks[0]} Ts): run compare with e.g. --peaks 1,2,3."
+        )
     out_tr = {
         f"peak {p} Ts": t for p in peaks if (t := _trace(rep_dir(dist0, p, baseline))) is not None
     }
@@ -252,11 +288,32 @@ def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Pat
             f"{scn.speed_kmh:g} km/h, Ts {1e3 * scn.ts_s:g} ms, delay {scn.delay.kind} "
             f"(peak {scn.delay.peak_ts} Ts), seed {scn.seed}."
         )
+    if (run_dir / "scenario.yaml").is_file():
+        _echo_sets(page, set_lines((run_dir / "scenario.yaml").read_text(encoding="utf-8")))
     km = key_metrics(metrics)
-    h.table(
+    h.table(  # the rows metrics.json has (a bench run has no relaxations, a sim no bus)
         ["metric", "value"],
-        [[c, "" if km[c] is None else f"{km[c]:.6g}"] for c, _, _ in KEY_COLUMNS],
+        [[c, f"{km[c]:.6g}"] for c, _, _ in KEY_COLUMNS if km[c] is not None],
     )
+    bus = metrics.get("bus")
+    if isinstance(bus, Mapping):
+        h.heading("Bus")
+        rows = [
+            [label, bus.get(key)]
+            for key, label in (
+                ("interface", "interface"),
+                ("clock", "clock"),
+                ("frames", "frames in bus.log"),
+                ("crc_errors", "CRC errors"),
+                ("counter_errors", "alive-counter errors"),
+                ("foreign_frames", "foreign frames"),
+            )
+            if key in bus
+        ]
+        h.table(["", "value"], rows)
+        by_name = bus.get("frames_by_name")
+        if isinstance(by_name, Mapping):
+            h.table(["frame", "count"], [[k, v] for k, v in sorted(by_name.items())])
     secs = metrics.get("sections")
     if isinstance(secs, Mapping):
         rows = []
@@ -328,6 +385,7 @@ def build_sweep_report(
     page = _Page(f"hilbench sweep: {meta.get('name') or meta['sweep']}", out_dir, formats)
     h = page.html
     h.paragraph(f"{len(runs)} runs of {meta['scenario']}; parameters {', '.join(params)}.")
+    _echo_sets(page, meta.get("set"))
     cols = [c for c, _, _ in KEY_COLUMNS[:8]]
     rows = [
         [
@@ -381,6 +439,7 @@ def build_tune_report(
     if isinstance(best, Mapping):
         page.html.table(["coefficient", "value"], [[k, f"{v:.6g}"] for k, v in best.items()])
     page.html.paragraph(f"best fitness {doc.get('fitness')}; reference {doc.get('reference')}.")
+    _echo_sets(page, doc.get("set"))
     page.add(
         fig_convergence(hist, title="Fig. 12: PSO convergence"),
         "fig12_convergence",
