@@ -158,7 +158,7 @@ def _preflight(scn: Scenario, iface: str, channel: str, base_dir: Path | None) -
     if iface not in INTERFACES:
         raise ConfigError(f"bus.interface: expected auto, {', '.join(INTERFACES)}, got {iface!r}")
     codec = build_codec(scn, base_dir=base_dir)
-    build_bench(scn, base_dir=base_dir, codec=codec)
+    build_bench(scn, base_dir=base_dir, codec=codec).sbw.plant.close()  # checked, not kept
     if iface == "socketcan":
         open_bus("socketcan", channel).shutdown()
     elif iface == "udp-netns":

@@ -78,6 +78,10 @@ class PlantNode(Node):
         self.run_wall_s = 0.0
         """Wall time from the start of the run to STOP, s."""
 
+    def finish(self) -> None:
+        super().finish()
+        self.core.plant.close()
+
     def handle(self, rx: Received) -> None:
         msg = rx.msg
         if isinstance(msg, GwDiag):

@@ -8,6 +8,8 @@ from hilbench.scenario.load import (
     dump_scenario,
     load_scenario,
     parse_override,
+    resolve_fmu_file,
+    resolve_scenario_file,
     resolve_trace_file,
     scenario_from_text,
 )
@@ -22,6 +24,8 @@ __all__ = [
     "dump_scenario",
     "load_scenario",
     "parse_override",
+    "resolve_fmu_file",
+    "resolve_scenario_file",
     "resolve_trace_file",
     "scenario_from_text",
 ]

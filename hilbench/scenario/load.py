@@ -48,6 +48,8 @@ __all__ = [
     "dump_scenario",
     "load_scenario",
     "parse_override",
+    "resolve_fmu_file",
+    "resolve_scenario_file",
     "resolve_trace_file",
     "scenario_from_text",
 ]
@@ -483,12 +485,15 @@ def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) 
 
     Overrides (``{"seed": 3, "delay.peak_ts": 2}``) are applied to the parsed YAML before
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
-    checked with :func:`resolve_trace_file`.
+    checked with :func:`resolve_trace_file`, a ``plant.fmu_file`` with :func:`resolve_fmu_file`
+    (the FMU's contents are checked when the plant is built, before a run starts).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
     if scenario.delay.trace_file is not None:
         resolve_trace_file(scenario, path)
+    if scenario.plant.fmu_file is not None:
+        resolve_fmu_file(scenario, path)
     return scenario
 
 
@@ -498,17 +503,26 @@ def _roots(scenario_path: Path) -> Iterator[Path]:
 
 
 def resolve_trace_file(scenario: Scenario, scenario_path: Path) -> Path:
-    """The absolute path of ``delay.trace_file``, which must lie inside an allowed root.
+    """The absolute path of ``delay.trace_file`` (see :func:`resolve_scenario_file`)."""
+    return resolve_scenario_file(scenario.delay.trace_file, "delay.trace_file", scenario_path)
+
+
+def resolve_fmu_file(scenario: Scenario, scenario_path: Path) -> Path:
+    """The absolute path of ``plant.fmu_file`` (see :func:`resolve_scenario_file`)."""
+    return resolve_scenario_file(scenario.plant.fmu_file, "plant.fmu_file", scenario_path)
+
+
+def resolve_scenario_file(raw: str | None, field: str, scenario_path: Path) -> Path:
+    """The absolute path of a file a scenario names (``field``), inside an allowed root.
 
     The allowed roots are the scenario file's directory tree and the repository's
     ``scenarios/`` directory.  A relative path is tried against the scenario's directory,
     then against ``scenarios/``; symlinks are followed before the check, so neither ``..``
     nor a link can escape.  Absolute paths are accepted only inside a root.
     """
-    file, field = str(scenario_path), "delay.trace_file"
-    raw = scenario.delay.trace_file
+    file = str(scenario_path)
     if not raw:
-        raise _raise(file, field, "expected a trace file path, got null")
+        raise _raise(file, field, "expected a file path, got null")
     roots = list(_roots(scenario_path))
 
     def inside(p: Path) -> bool:

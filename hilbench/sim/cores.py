@@ -25,7 +25,7 @@ from hilbench.delay.distributions import DelaySampler
 from hilbench.delay.mailbox import SbwMailbox
 from hilbench.delay.types import ArrivalReport, Command, DelayFeedback, Latch, LatchReport
 from hilbench.faults.inject import CopyPlan, FaultInjector
-from hilbench.vehicle.plant import VehiclePlant
+from hilbench.plant.base import Plant
 from hilbench.vehicle.state import VehicleState
 
 __all__ = [
@@ -230,7 +230,8 @@ _REACTIONS: dict[str, SafeReaction] = {
 class SbwPlantCore:
     """The SBW node and the vehicle: mailbox latched at cycle starts, plant in between.
 
-    Time advances in whole plant steps (``dt``); cycle starts come from the SBW clock.
+    Time advances in whole plant steps (``dt``); cycle starts come from the SBW clock.  The
+    plant is any :class:`~hilbench.plant.Plant` kind (``plant.kind``), stepped the same way.
 
     E2E (docs/faults.md): :meth:`receive` rejects a frame with a bad CRC and, when given its
     alive counter, one whose counter the guard refuses (a repeat, or a jump outside
@@ -245,7 +246,7 @@ class SbwPlantCore:
 
     def __init__(
         self,
-        plant: VehiclePlant,
+        plant: Plant,
         mailbox: SbwMailbox,
         clock: SbwClock,
         *,

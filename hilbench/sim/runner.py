@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,12 +26,13 @@ from hilbench.delay.distributions import ConstantDelay, DelaySampler, NoDelay, T
 from hilbench.errors import BusError, ConfigError
 from hilbench.faults.inject import FaultInjector
 from hilbench.metrics import write_metrics_json
+from hilbench.plant import PlantError, Pose, make_plant
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.sim.cores import GatewayCore, LatchEvent, SbwPlantCore, VcuCore, sendable
 from hilbench.sim.record import ControllerInfo, LatchInfo, RunRecorder, StepRecord, faults_block
 from hilbench.sim.seeds import stream
 from hilbench.track import Track, make_track
-from hilbench.vehicle import VehicleParams, VehiclePlant
+from hilbench.vehicle import VehicleParams
 
 __all__ = [
     "Bench",
@@ -163,14 +165,17 @@ def build_gateway(
 def build_sbw(
     scn: Scenario, *, base_dir: Path | None = None
 ) -> tuple[SbwPlantCore, Track, VehicleParams]:
-    """The SBW + plant core, started at the track's start, and the track and parameters."""
+    """The SBW + plant core, started at the track's start, and the track and parameters.
+
+    The plant is the scenario's ``plant.kind`` (:func:`hilbench.plant.make_plant`); the
+    caller owns it (``core.plant.close()`` when done: an FMU holds an instance and files).
+    """
     params = VehicleParams.from_config(scn.vehicle)
     track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
-    plant = VehiclePlant(params, dt=scn.plant.dt_s, vx_target=scn.vx_mps)
-    plant.reset(
-        x=track.x_start, y=float(track.y(track.x_start)), psi=float(track.heading(track.x_start))
-    )
     sampler = make_sampler(scn.delay, ts=scn.ts_s, base_dir=base_dir)
+    x0 = track.x_start
+    pose = Pose(x=x0, y=float(track.y(x0)), psi=float(track.heading(x0)), vx=scn.vx_mps)
+    plant = make_plant(scn, params, pose, base_dir=base_dir)
     sbw = SbwPlantCore(
         plant,
         SbwMailbox(scn.sbw.policy),
@@ -194,14 +199,13 @@ def build_bench(
     if codec is None and scn.bus.dbc_file is not None:
         codec = build_codec(scn, base_dir=base_dir)
     sbw, track, params = build_sbw(scn, base_dir=base_dir)
-    return Bench(
-        scenario=scn,
-        track=track,
-        params=params,
-        vcu=build_vcu(scn),
-        gateway=build_gateway(scn, base_dir=base_dir, codec=codec),
-        sbw=sbw,
-    )
+    try:
+        vcu = build_vcu(scn)
+        gateway = build_gateway(scn, base_dir=base_dir, codec=codec)
+    except BaseException:
+        sbw.plant.close()
+        raise
+    return Bench(scenario=scn, track=track, params=params, vcu=vcu, gateway=gateway, sbw=sbw)
 
 
 def max_steps(scn: Scenario, track: Track) -> int:
@@ -223,7 +227,9 @@ def simulate(
     """Run the scenario in one process; write the run directory when ``out_dir`` is given.
 
     ``bus_quantisation`` passes the VCU's measurement and the command through the DBC codec,
-    exactly as the bench's frames carry them.
+    exactly as the bench's frames carry them.  A plant that fails mid-run (PlantError: an FMU
+    step error, a NaN output) ends the run: what ran is written, metrics.json says
+    ``"complete": false`` with the ``"failure"``, then the PlantError is raised.
     """
     codec = build_codec(scn, base_dir=base_dir) if bus_quantisation or scn.bus.dbc_file else None
     bench = build_bench(scn, base_dir=base_dir, codec=codec)
@@ -235,9 +241,13 @@ def simulate(
         (out_dir / "scenario.yaml").write_text(dump_scenario(scn), encoding="utf-8")
     ts = scn.ts_s
     trace_path = None if out_dir is None else out_dir / "trace.csv"
-    with RunRecorder(
-        track, bench.params, ts=ts, trace_path=trace_path, include_timing=include_timing
-    ) as rec:
+    failure: PlantError | None = None
+    with (
+        closing(sbw.plant),
+        RunRecorder(
+            track, bench.params, ts=ts, trace_path=trace_path, include_timing=include_timing
+        ) as rec,
+    ):
         for k in range(n_max):
             state = sbw.state
             if state.x >= track.x_end:
@@ -255,7 +265,11 @@ def simulate(
                     alive=fwd.cmd.seq % COUNTER_MODULO,
                     crc_ok=not fwd.corrupted,
                 )
-            events = sbw.advance((k + 1) * ts)
+            try:
+                events = sbw.advance((k + 1) * ts)
+            except PlantError as exc:  # the run ends here; what ran is recorded
+                failure = exc
+                break
             for ev in events:
                 for a in ev.arrivals:
                     vcu.on_arrival(a)
@@ -282,7 +296,9 @@ def simulate(
         result = rec.result(controller=scn.controller.kind, seed=scn.seed)
         steps = rec.steps
     result["relaxations"] = vcu.controller.relaxations
-    result["complete"] = True
+    result["complete"] = failure is None
+    if failure is not None:
+        result["failure"] = str(failure)
     rej_crc, rej_counter, safe, _ = sbw.fault_state()
     result["faults"] = faults_block(
         injected=gw.injected,
@@ -294,6 +310,8 @@ def simulate(
     )
     if out_dir is not None:
         write_metrics_json(out_dir / "metrics.json", result)
+    if failure is not None:
+        raise failure
     return SimResult(metrics=result, steps=steps, out_dir=out_dir)
 
 

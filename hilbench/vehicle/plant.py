@@ -330,6 +330,9 @@ class VehiclePlant:
         self._state = self._make_state()
         return self._state
 
+    def close(self) -> None:
+        """Nothing to release (the :class:`~hilbench.plant.Plant` protocol)."""
+
     def _rhs(self, s: Sequence[float], ref: float) -> tuple[float, ...]:
         """Derivatives of s = (x, y, psi, vx, vy, r, theta, omega, int_steer, int_speed, dFz).
 

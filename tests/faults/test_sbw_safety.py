@@ -12,6 +12,7 @@ from hilbench.delay.types import Command
 from hilbench.scenario import load_scenario
 from hilbench.sim.cores import SbwPlantCore
 from hilbench.sim.runner import build_sbw, counter_window
+from hilbench.vehicle import VehiclePlant
 
 from .conftest import FaultTable, scenario_file
 
@@ -115,6 +116,7 @@ def test_ramp_to_zero_moves_at_the_rate_limit(tmp_path: Path) -> None:
         core.receive(_cmd(k, 0.15), k * TS, alive=k % 16)
         core.advance((k + 1) * TS)
     start = core.state.delta
+    assert isinstance(core.plant, VehiclePlant)
     params = core.plant.params
     rate = params.max_handwheel_rate / params.steering_ratio  # front-wheel rad/s
     seen = []

@@ -1,0 +1,279 @@
+"""``plant.kind: fmu``: an FMI 2.0 co-simulation FMU stepped through fmpy (docs/plant.md).
+
+The FMU is checked before anything runs (:func:`check_fmu`): a zip with a
+``modelDescription.xml``, FMI 2.0, co-simulation, a binary for this platform, and every
+mapped variable present, Real, with a usable causality (inputs: ``input``; outputs:
+``output``; start values: ``parameter`` (fixed or tunable) or ``input``; ``parameters``:
+settable Real parameters).  Each problem is a ConfigError in one line naming the field.
+
+Between two SBW cycle starts the core calls :meth:`FmuPlant.advance`: the target angle is set
+on the mapped input (``fmu = scale * value + offset``) and the FMU takes one ``fmi2DoStep`` of
+``plant.dt_s`` per plant step, at communication points t0 + n dt (no accumulated rounding);
+the outputs are read once at the end.  A step that does not return fmi2OK, or an output that
+is not finite, raises :class:`~hilbench.plant.base.PlantError`: the run ends there, cleanly.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import math
+import shutil
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from hilbench.errors import ConfigError
+from hilbench.plant.base import PlantError, Pose, whole_steps
+from hilbench.scenario.load import resolve_scenario_file
+from hilbench.scenario.model import FmuVariable, PlantConfig, Scenario
+from hilbench.vehicle.state import VehicleState
+
+__all__ = ["FMU_EXTRA", "FmuPlant", "check_fmu", "fmu_path"]
+
+FMU_EXTRA = "fmu"
+"""The optional-dependency extra that installs fmpy."""
+
+_START_CAUSALITIES = ("parameter", "input")
+
+
+def _fmpy() -> Any:
+    try:
+        import fmpy
+    except ImportError:
+        raise ConfigError(
+            f"plant.kind: kind 'fmu' needs fmpy, expected it installed "
+            f"(pip install 'hilbench[{FMU_EXTRA}]'), got no module named fmpy"
+        ) from None
+    return fmpy
+
+
+def fmu_path(scn: Scenario, base_dir: Path | None) -> Path:
+    """``plant.fmu_file`` resolved and confined like ``delay.trace_file``."""
+    base = base_dir if base_dir is not None else Path.cwd()
+    return resolve_scenario_file(scn.plant.fmu_file, "plant.fmu_file", base / "<scenario>")
+
+
+def _bad(path: Path, expected: str) -> ConfigError:
+    return ConfigError(f"plant.fmu_file: {path}: expected {expected}")
+
+
+def check_fmu(path: Path, cfg: PlantConfig) -> Any:
+    """Check the FMU at ``path`` against the variable maps of ``cfg``; its model description.
+
+    ConfigError (one line) for anything that would stop it from running as the plant.
+    """
+    if not zipfile.is_zipfile(path):
+        raise _bad(path, "an FMU (a zip archive), got a file that is not a zip")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            xml = zf.read("modelDescription.xml")
+    except KeyError:
+        raise _bad(path, "a zip with modelDescription.xml at its root, got none") from None
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise _bad(path, f"a readable zip archive, got {exc}") from None
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as exc:
+        raise _bad(path, f"modelDescription.xml to be XML, got {exc}") from None
+    version = root.get("fmiVersion", "")
+    if version != "2.0":
+        raise _bad(path, f"FMI 2.0, got FMI {version or '(no fmiVersion)'}")
+    if root.find("CoSimulation") is None:
+        kinds = "model exchange only" if root.find("ModelExchange") is not None else "neither"
+        raise _bad(path, f"an FMU with co-simulation, got {kinds}")
+    fmpy = _fmpy()
+    try:
+        md = fmpy.read_model_description(str(path), validate=True)
+    except Exception as exc:  # fmpy's validator raises plain exceptions with its findings
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise _bad(path, f"a valid modelDescription.xml, got: {first}") from None
+    platforms = fmpy.supported_platforms(str(path))
+    if fmpy.platform not in platforms:
+        have = ", ".join(platforms) or "none"
+        raise _bad(path, f"a binary for platform {fmpy.platform}, got {have}")
+    by_name = {v.name: v for v in md.modelVariables}
+    groups: list[tuple[str, dict[str, FmuVariable], tuple[str, ...]]] = [
+        ("inputs", {str(k): v for k, v in cfg.inputs.items()}, ("input",)),
+        ("outputs", {str(k): v for k, v in cfg.outputs.items()}, ("output",)),
+        ("start", {str(k): v for k, v in cfg.start.items()}, _START_CAUSALITIES),
+    ]
+    for group, mapping, causalities in groups:
+        for quantity, var in mapping.items():
+            field = f"plant.{group}.{quantity}"
+            v = by_name.get(var.name)
+            if v is None:
+                raise ConfigError(
+                    f"{field}: expected a variable of {path}, got {var.name!r} (no such variable)"
+                )
+            if v.type != "Real":
+                raise ConfigError(f"{field}: expected a Real variable, got {var.name!r} ({v.type})")
+            if v.causality not in causalities:
+                want = " or ".join(causalities)
+                raise ConfigError(
+                    f"{field}: expected a variable with causality {want}, got {var.name!r} "
+                    f"with causality {v.causality}"
+                )
+            if group == "start" and v.variability == "constant":
+                raise ConfigError(
+                    f"{field}: expected a settable variable, got {var.name!r} (variability "
+                    "constant)"
+                )
+    for name in cfg.parameters:
+        field = f"plant.parameters.{name}"
+        v = by_name.get(name)
+        if v is None:
+            raise ConfigError(
+                f"{field}: expected a variable of {path}, got {name!r} (no such variable)"
+            )
+        if v.type != "Real" or v.causality != "parameter" or v.variability == "constant":
+            raise ConfigError(
+                f"{field}: expected a settable Real parameter, got {name!r} ({v.type}, "
+                f"causality {v.causality}, variability {v.variability})"
+            )
+    return md
+
+
+_UNPACKED: dict[tuple[str, int, int], Path] = {}
+
+
+def _unpacked(fmpy: Any, path: Path) -> Path:
+    """The FMU unpacked once per process (by path, size and mtime), removed at exit.
+
+    Instances of one FMU share the unpacked files and so the loaded shared library, which is
+    never unloaded: a run frees its instance (``fmi2FreeInstance``) only.  A sweep of many
+    runs of one FMU in one process loads it once, and an FMU whose library keeps state past
+    its instances (pythonfmu's embed a Python interpreter) is never unloaded under it.
+    """
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    d = _UNPACKED.get(key)
+    if d is None or not d.is_dir():
+        d = Path(fmpy.extract(str(path)))
+        _UNPACKED[key] = d
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
+    return d
+
+
+class FmuPlant:
+    """An FMI 2.0 co-simulation FMU as the plant (see the module docstring)."""
+
+    def __init__(self, path: Path, cfg: PlantConfig, *, pose: Pose) -> None:
+        md = check_fmu(path, cfg)
+        fmpy = _fmpy()
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = path
+        self.dt = cfg.dt_s
+        self._t0 = 0.0
+        self._steps = 0
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        inp = cfg.inputs["steer_angle"]
+        self._in_vr = [vr[inp.name]]
+        self._in_map = (inp.scale, inp.offset)
+        self._outs = list(cfg.outputs.items())
+        self._out_vrs = [vr[v.name] for _, v in self._outs]
+        self._target = 0.0
+        self._closed = False
+        self._dir = _unpacked(fmpy, path)
+        self._fmu: Any = None
+        try:
+            fmu = FMU2Slave(
+                guid=md.guid,
+                unzipDirectory=str(self._dir),
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="hilbench-plant",
+            )
+            fmu.instantiate(loggingOn=False)
+            self._fmu = fmu
+            fmu.setupExperiment(startTime=self._t0)
+            fmu.enterInitializationMode()
+            for name, value in cfg.parameters.items():
+                fmu.setReal([vr[name]], [value])
+            start = {"x": pose.x, "y": pose.y, "psi": pose.psi, "vx": pose.vx}
+            for quantity, var in cfg.start.items():
+                fmu.setReal([vr[var.name]], [var.scale * start[quantity] + var.offset])
+            fmu.exitInitializationMode()
+            self._state = self._read()
+        except Exception as exc:  # anything the FMU's own code or fmpy's call layer raises
+            self.close()
+            if isinstance(exc, ConfigError):
+                raise
+            raise _bad(path, f"an FMU that instantiates and initialises, got: {exc}") from None
+
+    @property
+    def state(self) -> VehicleState:
+        return self._state
+
+    @property
+    def t(self) -> float:
+        """Plant time, s."""
+        return self._t0 + self._steps * self.dt
+
+    def advance(self, target_delta: float, duration: float) -> VehicleState:
+        steps = whole_steps(duration, self.dt, "FmuPlant")
+        if not math.isfinite(target_delta):
+            raise ConfigError(f"FmuPlant.advance: target must be finite, got {target_delta}")
+        if self._closed:
+            raise PlantError(f"plant: FMU {self.path.name} is closed")
+        self._target = target_delta
+        scale, offset = self._in_map
+        value = [scale * target_delta + offset]
+        fmu = self._fmu
+        for _ in range(steps):
+            t = self.t
+            try:
+                fmu.setReal(self._in_vr, value)
+                fmu.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
+            except Exception as exc:  # fmpy raises FMICallException for a status != fmi2OK
+                raise PlantError(
+                    f"plant: FMU {self.path.name} failed at t={t:.6f} s: {exc}"
+                ) from None
+            self._steps += 1
+        self._state = self._read()
+        return self._state
+
+    def _read(self) -> VehicleState:
+        t = self.t
+        try:
+            raw = self._fmu.getReal(self._out_vrs)
+        except Exception as exc:
+            raise PlantError(f"plant: FMU {self.path.name} failed at t={t:.6f} s: {exc}") from None
+        got: dict[str, float] = {}
+        for (quantity, var), value in zip(self._outs, raw, strict=True):
+            v = (float(value) - var.offset) / var.scale
+            if not math.isfinite(v):
+                raise PlantError(
+                    f"plant: FMU {self.path.name} output {var.name} ({quantity}) is {value} "
+                    f"at t={t:.6f} s"
+                )
+            got[quantity] = v
+        vx, r = got["vx"], got["yaw_rate"]
+        return VehicleState(
+            t=t,
+            x=got["x"],
+            y=got["y"],
+            psi=got["psi"],
+            vx=vx,
+            vy=got["vy"],
+            r=r,
+            delta=got.get("steer_angle", self._target),
+            delta_rate=got.get("steer_rate", 0.0),
+            ay=got.get("ay", vx * r),
+            alpha_f=got.get("alpha_f", 0.0),
+            alpha_r=got.get("alpha_r", 0.0),
+        )
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            # an FMU that failed may refuse to terminate; free it all the same
+            with contextlib.suppress(Exception):
+                fmu.terminate()
+            with contextlib.suppress(Exception):
+                fmu.fmi2FreeInstance(fmu.component)
+        # the shared library stays loaded for the next instance (see _unpacked)
