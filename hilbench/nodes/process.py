@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     role: str = args.role
     cpu: int | None = None
     try:
-        scn = load_scenario(args.scenario)
+        scn = load_scenario(args.scenario, files_dir=args.base_dir)
         if scn.clock.mode == "lockstep":
             cpu = pin_lockstep(role)
         bus = open_bus(args.interface, args.channel)

@@ -480,20 +480,29 @@ def _read_text(path: Path) -> str:
         ) from None
 
 
-def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) -> Scenario:
+def load_scenario(
+    path: Path,
+    *,
+    overrides: Mapping[str, object] | None = None,
+    files_dir: Path | None = None,
+) -> Scenario:
     """Read, parse and validate a scenario file; ``overrides`` maps dotted paths to values.
 
     Overrides (``{"seed": 3, "delay.peak_ts": 2}``) are applied to the parsed YAML before
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
     checked with :func:`resolve_trace_file`, a ``plant.fmu_file`` with :func:`resolve_fmu_file`
-    (the FMU's contents are checked when the plant is built, before a run starts).
+    (the FMU's contents are checked when the plant is built, before a run starts); relative
+    ones start from the scenario's directory, or from ``files_dir`` when given.
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
+    # the files' directory: the scenario's own, or (a node process reading the run
+    # directory's copy) the original scenario's, ``files_dir``
+    anchor = path if files_dir is None else Path(files_dir) / path.name
     if scenario.delay.trace_file is not None:
-        resolve_trace_file(scenario, path)
+        resolve_trace_file(scenario, anchor)
     if scenario.plant.fmu_file is not None:
-        resolve_fmu_file(scenario, path)
+        resolve_fmu_file(scenario, anchor)
     return scenario
 
 

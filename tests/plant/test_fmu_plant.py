@@ -17,9 +17,11 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
+import can
 import pytest
 from typer.testing import CliRunner
 
+from hilbench.bus.netns import netns_available
 from hilbench.cli.app import app
 from hilbench.errors import ConfigError, NodeError
 from hilbench.nodes import run_bench
@@ -27,7 +29,7 @@ from hilbench.plant import PlantError
 from hilbench.scenario import Scenario, load_scenario
 from hilbench.sim.runner import build_sbw, simulate
 
-from .conftest import FMU_PLANT, write_scenario
+from .fmu_helpers import FMU_PLANT, write_scenario
 
 MakeScenario = Callable[..., tuple[Scenario, Path]]
 runner = CliRunner()
@@ -216,3 +218,27 @@ def test_fmu_failing_mid_run_ends_the_bench_cleanly(fmu_scenario: MakeScenario, 
     bus = metrics["bus"]
     assert bus["truncated_lines"] == 0 and bus["crc_errors"] == 0
     assert 95 <= metrics["samples"] <= 101
+
+
+def test_fmu_plant_in_node_processes_equals_native(fmu_scenario: MakeScenario) -> None:
+    """udp-netns: the plant is its own process (it loads the FMU there), frames as in the
+    virtual native run, one by one."""
+    ok, why = netns_available()
+    if not ok:
+        pytest.skip(why)
+    scn, d = fmu_scenario()
+    res = run_bench(
+        scn,
+        out_dir=d / "p",
+        base_dir=d,
+        interface="udp-netns",
+        include_timing=False,
+        ready_timeout_s=300.0,
+    )
+    run_bench(_native(d), out_dir=d / "n", base_dir=d, interface="virtual", include_timing=False)
+    assert res.metrics["complete"] is True
+    assert _frames(d / "p" / "bus.log") == _frames(d / "n" / "bus.log")
+
+
+def _frames(path: Path) -> list[tuple[int, bytes]]:
+    return [(m.arbitration_id, bytes(m.data)) for m in can.CanutilsLogReader(str(path))]
