@@ -1,6 +1,6 @@
 """Per-period cost of each plant kind, and the integration step of ``commonroad-mb``.
 
-    .venv/bin/python scripts/bench_plants.py [--periods N]
+    .venv/bin/python scripts/bench_plants.py [--periods N] [--accuracy-s S]
 
 Each plant holds a steering sine (0.03 rad, 0.5 Hz, the DLC's scale) and is advanced one
 20 ms period at a time, as the SBW/plant core does with one cycle start per period; the
@@ -118,10 +118,11 @@ def _mb_scipy(params: VehicleParams, periods: int) -> None:
         print(f"  scipy {method} (rtol 1e-6) per 20 ms period: {ms:.2f} ms")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--periods", type=int, default=100)
-    args = ap.parse_args()
+    ap.add_argument("--accuracy-s", type=float, default=3.0, help="length of the accuracy run")
+    args = ap.parse_args(argv)
     params = VehicleParams.from_config(Scenario().vehicle)
     print(f"per 20 ms period (wall ms, median of 3 x {args.periods} periods):")
     rows: list[tuple[str, Any]] = [
@@ -136,7 +137,7 @@ def main() -> None:
         for name, make in rows:
             print(f"  {name:44s} {_per_period_ms(make, args.periods):7.3f} ms")
     _mb_scipy(params, max(10, args.periods // 4))
-    _mb_accuracy(params, 3.0)
+    _mb_accuracy(params, args.accuracy_s)
 
 
 def _single_track(params: VehicleParams) -> VehiclePlant:

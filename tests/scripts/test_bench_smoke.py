@@ -205,3 +205,20 @@ def test_dompc_flat_writes_equal_the_struct_writes() -> None:
         assert float(ref._tvp["_tvp", k, "psi_ref"]) == psi[j]
         assert float(ref._tvp["_tvp", k, "y_ref"]) == y[j]
         assert float(ref._tvp["_tvp", k, "m"]) == (1.0 if k < 2 else 0.0)
+
+
+def test_bench_plants_prints_every_kind(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("vehiclemodels")
+    bp = _load("bench_plants")
+    bp.main(["--periods", "2", "--accuracy-s", "0.04"])
+    out = capsys.readouterr().out
+    for row in ("single-track (RK4 1 ms)", "commonroad-mb (RK4 2 ms)", "scipy LSODA", "dt  5.0 ms"):
+        assert row in out, row
+    if importlib.util.find_spec("pythonfmu") and importlib.util.find_spec("fmpy"):
+        assert "fmu: test FMU" in out
+    costs = [
+        float(line.split()[-2])
+        for line in out.splitlines()
+        if line.endswith(" ms") and "(" in line and "scipy" not in line and "dt " not in line
+    ]
+    assert costs and all(c > 0.0 for c in costs)
