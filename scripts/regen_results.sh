@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate the shipped comparison results in docs/results/ (docs/results/README.md).
 #
-#   bash scripts/regen_results.sh [paper-matrix] [paper-4ctl] [followable-4ctl]   (default: all)
+#   bash scripts/regen_results.sh [paper-matrix] [paper-4ctl] [followable-4ctl] [paper-commonroad-mb]
+#   (default: all)
 #
 # Each set is one `hilbench compare` run into a scratch directory; the files docs/results keeps
 # (tables, CSV, JSON where shipped, PNG figures) are copied over, the per-run directories and
@@ -29,7 +30,7 @@ run_set() {
             mkdir -p "docs/results/$name/figures"
             cp "$out"/figures/*.png "docs/results/$name/figures/"
             ;;
-        paper-4ctl)
+        paper-4ctl | paper-commonroad-mb)
             cp "$out/results.md" "$out/results.csv" "$out/figures/percent_vs_baseline.png" \
                 "docs/results/$name/"
             ;;
@@ -41,7 +42,7 @@ run_set() {
 }
 
 sets=("$@")
-[ ${#sets[@]} -gt 0 ] || sets=(paper-matrix paper-4ctl followable-4ctl)
+[ ${#sets[@]} -gt 0 ] || sets=(paper-matrix paper-4ctl followable-4ctl paper-commonroad-mb)
 for s in "${sets[@]}"; do
     case "$s" in
         paper-matrix) run_set paper-matrix scenarios/paper-dlc-120.yaml ;;
@@ -49,8 +50,13 @@ for s in "${sets[@]}"; do
         followable-4ctl)
             run_set followable-4ctl scenarios/followable-dlc-80.yaml --controllers "$ALL4" --peaks 3
             ;;
+        paper-commonroad-mb)
+            run_set paper-commonroad-mb scenarios/paper-dlc-120-commonroad-mb.yaml \
+                --controllers mpc,um-ampc --peaks 3
+            ;;
         *)
-            echo "unknown set: $s (expected paper-matrix, paper-4ctl or followable-4ctl)" >&2
+            echo "unknown set: $s (expected paper-matrix, paper-4ctl, followable-4ctl or" \
+                "paper-commonroad-mb)" >&2
             exit 2
             ;;
     esac
