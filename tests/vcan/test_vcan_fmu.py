@@ -19,6 +19,7 @@ def _frames(path: Path) -> list[tuple[int, bytes]]:
     return [(m.arbitration_id, bytes(m.data)) for m in can.CanutilsLogReader(str(path))]
 
 
+@pytest.mark.timeout(1800)  # in the VM each node process needs minutes to import and start
 def test_fmu_plant_on_vcan0_equals_the_native_plant(tmp_path: Path) -> None:
     pytest.importorskip("fmpy")
     pytest.importorskip("pythonfmu")
