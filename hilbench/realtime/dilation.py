@@ -102,7 +102,10 @@ def calibrate(
     n = WARMUP + max(30, math.ceil(seconds / ts))
     cost: dict[str, list[float]] = {"vcu": [], "plant": [], "gateway": []}
     probe = StallProbe(probe_dir) if probe_dir is not None else None
-    with probe.running() if probe is not None else contextlib.nullcontext():
+    with (
+        contextlib.closing(sbw.plant),  # an FMU plant frees its instance
+        probe.running() if probe is not None else contextlib.nullcontext(),
+    ):
         for k in range(n):
             c0 = time.thread_time()
             cmd, _out = vcu.step(sbw.state)
