@@ -16,6 +16,8 @@ controller:
   kind: mpc
   np: 20
   nc: 5
+  horizon:
+    scaling: paper    # Eq. 8 in periods of this Ts, as printed (AMPC / UM-AMPC)
 delay:
   kind: none
 clock:

@@ -19,6 +19,7 @@ controller:
   np: 20              # starting horizon; Eq. 8 adapts it within [np_min, np_max]
   nc: 5
   horizon:
+    scaling: paper    # Eq. 8 in periods of this Ts, as printed
     np_min: 5
     np_max: 80
     n: 4              # Nc = round(Np / n)

@@ -20,6 +20,8 @@ controller:
   kind: mpc           # fixed Np / Nc, G's weights (REFERENCE.md, Controller)
   np: 20
   nc: 5
+  horizon:
+    scaling: paper    # Eq. 8 in periods of this Ts, as printed (AMPC / UM-AMPC)
 delay:
   kind: gaussian      # mean peak/2, std peak/6 by default (DelayConfig)
   peak_ts: 3          # clip to [0, 3 Ts] = [0, 60 ms]

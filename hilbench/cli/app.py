@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Annotated
 
 import typer
@@ -63,5 +64,22 @@ app.command("export")(export)
 app.command("schema")(schema)
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    """Horizon warnings print as their own single line; others as Python prints them."""
+    if category.__name__ == "HorizonWarning":  # hilbench.scenario.preview, not imported here
+        return f"{message}\n"
+    return _default_format(message, category, filename, lineno, line)
+
+
+_default_format = warnings.formatwarning
+
+
 def main() -> None:
+    warnings.formatwarning = _one_line_warning
     app(prog_name="hilbench")

@@ -29,7 +29,7 @@ import numpy.typing as npt
 
 from hilbench.control.base import ControlOutput
 from hilbench.control.delay_estimator import DelayEstimator
-from hilbench.control.horizon import adaptive_horizon
+from hilbench.control.horizon import adaptive_horizon, horizon_bounds
 from hilbench.control.model import (
     IDX_PSI,
     IDX_R,
@@ -135,6 +135,8 @@ class PredictiveController:
         self.track = track
         self.params = params
         self.ts = ts
+        self._fixed = cfg.horizons(ts)  # (Np, Nc) in periods of ts
+        self._np_hi = horizon_bounds(cfg.horizon, ts)[1]  # longest adaptive horizon
         self.u_max = math.radians(cfg.u_max_deg)
         self.du_max = cfg.du_max_rad_per_s * ts
         self.ay_max = cfg.constraints.lateral_accel_soft_g * mu * G
@@ -247,7 +249,7 @@ class PredictiveController:
             rows_u=np.asarray(np.minimum(pts + 1, np_ - 1), dtype=np.intp),
             steps=self._steps(np_),
             qw=qw,
-            r_eye=cfg.r_du * np.eye(nc),
+            r_eye=cfg.r_du_at(self.ts) * np.eye(nc),
         )
         for arr in (*arrays, sh.neg_bounds, sh.rows_x, sh.rows_u, sh.r_eye):
             arr.setflags(write=False)
@@ -297,7 +299,7 @@ class PredictiveController:
             if reference is None:
                 curvature = float(track.curvature(state.x))
             else:  # x itself and the points of the longest horizon, in one evaluation
-                n_max = self.cfg.horizon.np_max
+                n_max = self._np_hi
                 xq = np.empty(n_max + 1)
                 xq[0] = state.x
                 xq[1:] = state.x + vg * self.ts * self._steps(n_max)
@@ -305,10 +307,10 @@ class PredictiveController:
                 refs = _Refs(heading=heading_all[1:], y=y_all[1:])
                 curvature = float(curv_all[0])
             np_, nc = adaptive_horizon(
-                self.cfg.horizon, vx=state.vx, curvature=curvature, tau_s=tau_s
+                self.cfg.horizon, vx=state.vx, curvature=curvature, tau_s=tau_s, ts=self.ts
             )
         else:
-            np_, nc = self.cfg.np, self.cfg.nc
+            np_, nc = self._fixed
         x = np.array([state.vy, state.vx, state.psi, state.r, state.y, state.x])
         past = self._past
         last = float(past[0])

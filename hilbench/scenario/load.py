@@ -39,6 +39,7 @@ from pydantic_core import ErrorDetails
 
 from hilbench.errors import ScenarioError
 from hilbench.scenario.model import Scenario
+from hilbench.scenario.preview import warn_preview
 
 __all__ = [
     "MAX_DEPTH",
@@ -48,6 +49,7 @@ __all__ = [
     "dump_scenario",
     "load_scenario",
     "parse_override",
+    "resolve_confined",
     "resolve_trace_file",
     "scenario_from_text",
 ]
@@ -483,12 +485,14 @@ def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) 
 
     Overrides (``{"seed": 3, "delay.peak_ts": 2}``) are applied to the parsed YAML before
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
-    checked with :func:`resolve_trace_file`.
+    checked with :func:`resolve_trace_file`.  A horizon previewing less than the stated minimum emits
+    one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
     if scenario.delay.trace_file is not None:
         resolve_trace_file(scenario, path)
+    warn_preview(scenario, str(path))
     return scenario
 
 
@@ -505,10 +509,15 @@ def resolve_trace_file(scenario: Scenario, scenario_path: Path) -> Path:
     then against ``scenarios/``; symlinks are followed before the check, so neither ``..``
     nor a link can escape.  Absolute paths are accepted only inside a root.
     """
-    file, field = str(scenario_path), "delay.trace_file"
-    raw = scenario.delay.trace_file
+    return resolve_confined(scenario.delay.trace_file, "delay.trace_file", scenario_path)
+
+
+def resolve_confined(raw: str | None, field: str, scenario_path: Path) -> Path:
+    """The absolute path of a data file named by ``field``, inside an allowed root (see
+    :func:`resolve_trace_file`); one ScenarioError line naming the field otherwise."""
+    file = str(scenario_path)
     if not raw:
-        raise _raise(file, field, "expected a trace file path, got null")
+        raise _raise(file, field, "expected a file path, got null")
     roots = list(_roots(scenario_path))
 
     def inside(p: Path) -> bool:

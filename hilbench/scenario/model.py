@@ -6,11 +6,15 @@ schema generated from these classes.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
+    "DEFAULT_NC_S",
+    "DEFAULT_NP_S",
+    "MAX_STEPS",
     "BusConfig",
     "ClockConfig",
     "ConstraintConfig",
@@ -32,6 +36,7 @@ __all__ = [
     "Scenario",
     "TrackConfig",
     "VehicleConfig",
+    "steps_of",
 ]
 
 Pos = Annotated[float, Field(gt=0)]
@@ -92,11 +97,31 @@ class HorizonConfig(_Frozen):
     np_min: Annotated[int, Field(ge=2, le=200)] = 5
     np_max: Annotated[int, Field(ge=2, le=200)] = 80
     n: Annotated[int, Field(ge=1, le=50)] = 4
+    scaling: Literal["paper", "time"] = Field(
+        default="time",
+        description=(
+            "paper: Eq. 8's Np in periods of the run's Ts, clipped to [np_min, np_max] (the "
+            "paper's form). time: Eq. 8 gives periods of ts_ref_s (the Ts its coefficients were "
+            "fitted at), i.e. a preview time Np ts_ref_s; the run uses that time in its own "
+            "periods, clipped to [preview_min_s, preview_max_s] (docs/modelling.md)."
+        ),
+    )
+    ts_ref_s: Annotated[float, Field(ge=0.001, le=0.2)] = Field(
+        default=0.02, description="Ts Eq. 8's coefficients were fitted at (time scaling), s."
+    )
+    preview_min_s: Annotated[float, Field(gt=0, le=10)] = Field(
+        default=0.8, description="Shortest preview Np Ts of the time scaling, s."
+    )
+    preview_max_s: Annotated[float, Field(gt=0, le=10)] = Field(
+        default=1.6, description="Longest preview Np Ts of the time scaling, s."
+    )
 
     @model_validator(mode="after")
     def _range(self) -> HorizonConfig:
         if self.np_min > self.np_max:
             raise ValueError("np_min must not exceed np_max")
+        if self.preview_min_s > self.preview_max_s:
+            raise ValueError("preview_min_s must not exceed preview_max_s")
         return self
 
 
@@ -139,13 +164,37 @@ class DaqpConfig(_Frozen):
     iter_limit: Annotated[int, Field(ge=1, le=1000000)] = 1000  # active-set iterations
 
 
+DEFAULT_NP_S = 0.8
+"""Default prediction horizon, s (docs/modelling.md: the shortest preview with margin that kept
+every built-in controller within 5 cm on the followable path at 40-120 km/h, Ts 0.01-0.05 s)."""
+DEFAULT_NC_S = 0.2
+"""Default control horizon, s (Np / 4, the paper's 20 / 5)."""
+MAX_STEPS = 200
+"""Longest horizon in periods."""
+
+
+def steps_of(seconds: float, ts: float) -> int:
+    """round(seconds / ts) clipped to [1, MAX_STEPS] (1e-9 guards 0.8 / 0.02 = 39.99...)."""
+    return min(MAX_STEPS, max(1, math.floor(seconds / ts + 0.5 + 1e-9)))
+
+
 class ControllerConfig(_Frozen):
     """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
 
     kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
     solver: Literal["daqp", "osqp"] = "daqp"  # daqp: dense active set (exact); osqp: ADMM
-    np: Annotated[int, Field(ge=1, le=200)] = 20
-    nc: Annotated[int, Field(ge=1, le=200)] = 5
+    np: Annotated[int, Field(ge=1, le=200)] | None = Field(
+        default=None,
+        description=(
+            "Prediction horizon, periods (or give np_s, not both). Neither: np_s = "
+            f"{DEFAULT_NP_S} s. For AMPC / UM-AMPC only the start; Eq. 8 adapts it."
+        ),
+    )
+    nc: Annotated[int, Field(ge=1, le=200)] | None = Field(
+        default=None,
+        description=f"Control horizon, periods (or give nc_s, not both). Neither: nc_s = "
+        f"{DEFAULT_NC_S} s.",
+    )
     q_yaw: NonNeg = 2000.0
     q_y: NonNeg = 10000.0
     r_du: Pos = 5e5
@@ -161,12 +210,47 @@ class ControllerConfig(_Frozen):
     constraints: ConstraintConfig = ConstraintConfig()
     osqp: OsqpConfig = OsqpConfig()
     daqp: DaqpConfig = DaqpConfig()
+    np_s: Annotated[float, Field(gt=0, le=10)] | None = Field(
+        default=None,
+        description="Prediction horizon as a preview time, s: Np = round(np_s / Ts) (or np).",
+    )
+    nc_s: Annotated[float, Field(gt=0, le=10)] | None = Field(
+        default=None,
+        description="Control horizon as a time, s: Nc = round(nc_s / Ts), >= 1 (or nc).",
+    )
+    r_du_ts_ref_s: Annotated[float, Field(ge=0.001, le=0.2)] | None = Field(
+        default=0.02,
+        description=(
+            "Ts at which r_du is the weight: the QP uses r_du (r_du_ts_ref_s / Ts)^2, so the "
+            "cost keeps its continuous-time balance of tracking against steering rate at any Ts "
+            "(docs/modelling.md). null: r_du per step as given."
+        ),
+    )
 
     @model_validator(mode="after")
     def _nc(self) -> ControllerConfig:
-        if self.nc > self.np:
+        if self.np is not None and self.np_s is not None:
+            raise ValueError("give np (periods) or np_s (seconds), not both")
+        if self.nc is not None and self.nc_s is not None:
+            raise ValueError("give nc (periods) or nc_s (seconds), not both")
+        if self.np is not None and self.nc is not None and self.nc > self.np:
             raise ValueError("nc must not exceed np")
+        if self.np_s is not None and self.nc_s is not None and self.nc_s > self.np_s:
+            raise ValueError("nc_s must not exceed np_s")
         return self
+
+    def horizons(self, ts: float) -> tuple[int, int]:
+        """(Np, Nc) in periods of ``ts``: np / nc as given, else round(np_s / ts) and
+        round(nc_s / ts) (defaults DEFAULT_NP_S, DEFAULT_NC_S), Np in [1, 200], Nc in [1, Np]."""
+        np_ = self.np if self.np is not None else steps_of(self.np_s or DEFAULT_NP_S, ts)
+        nc = self.nc if self.nc is not None else steps_of(self.nc_s or DEFAULT_NC_S, ts)
+        return np_, min(nc, np_)
+
+    def r_du_at(self, ts: float) -> float:
+        """The per-step weight of du at ``ts`` (r_du scaled from r_du_ts_ref_s)."""
+        if self.r_du_ts_ref_s is None or self.r_du_ts_ref_s == ts:
+            return self.r_du
+        return self.r_du * (self.r_du_ts_ref_s / ts) ** 2
 
 
 class DelayConfig(_Frozen):
@@ -363,7 +447,10 @@ class Scenario(_Frozen):
     description: str = ""
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     speed_kmh: Annotated[float, Field(gt=0, le=300)] = 120.0
-    ts_s: Annotated[float, Field(ge=0.001, le=0.2)] = 0.02
+    ts_s: Annotated[float, Field(ge=0.005, le=0.1)] = Field(
+        default=0.02,
+        description="Control period Ts, s (0.005-0.1, where the default horizons are measured).",
+    )
     duration_s: Annotated[float, Field(gt=0, le=3600)] | None = None
     track: TrackConfig = TrackConfig()
     vehicle: VehicleConfig = VehicleConfig()

@@ -128,7 +128,7 @@ def test_infeasible_constraints_fall_back_and_count(
     # the last command sent lies far outside the angle limit and the increments are bounded:
     # no increment sequence can bring it back inside within Nc steps, so the QP is primal
     # infeasible (the state limits and a_y are soft and cannot cause this)
-    cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": solver})
+    cfg = ControllerConfig.model_validate({"kind": "mpc", "solver": solver, "np": 20, "nc": 5})
     ctl = make_controller(cfg, track=path, params=params, ts=TS, mu=0.85)
     ctl._past[0] = 0.5  # white-box: 0.5 rad sent before, limit 0.1745 rad
     st = VehicleState(t=0.0, x=10.0, y=0.0, psi=0.0, vx=20.0, vy=0.0, r=0.0, delta=0.0)

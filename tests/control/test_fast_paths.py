@@ -277,6 +277,9 @@ def _cfg(kind: str) -> ControllerConfig:
         {
             "kind": kind,
             "solver": "daqp",
+            "np": 20,  # the horizons the golden commands were recorded with
+            "nc": 5,
+            "horizon": {"scaling": "paper"},
             "constraints": {"sideslip_max_deg": 1.0, "tyre_slip_max_deg": 1.5},
         }
     )

@@ -13,13 +13,13 @@ from hilbench.scenario.model import DelayEstimatorConfig, HorizonConfig
 
 @pytest.mark.parametrize(("tau_ms", "expected"), [(10, 17), (30, 22), (60, 29)])
 def test_eq8_reading_gives_the_papers_horizon_range(tau_ms: float, expected: int) -> None:
-    np_, nc = adaptive_horizon(HorizonConfig(), vx=120 / 3.6, curvature=0.0, tau_s=tau_ms / 1e3)
+    np_, nc = adaptive_horizon(HorizonConfig(scaling="paper"), vx=120 / 3.6, curvature=0.0, tau_s=tau_ms / 1e3)
     assert np_ == expected
     assert nc == round(expected / 4)
 
 
 def test_horizon_is_clipped() -> None:
-    cfg = HorizonConfig(np_min=5, np_max=25)
+    cfg = HorizonConfig(scaling="paper", np_min=5, np_max=25)
     assert adaptive_horizon(cfg, vx=33.3, curvature=0, tau_s=1.0)[0] == 25
     assert adaptive_horizon(cfg.model_copy(update={"b1": -100}), vx=1, curvature=0, tau_s=0)[0] == 5
 

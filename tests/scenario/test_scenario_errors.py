@@ -122,7 +122,7 @@ BAD: list[tuple[str, str | bytes, str, str]] = [
     ("unknown-no-match", "zzzz: 1\n", "zzzz", "expected one of name, description, seed"),
     # --- out of range
     ("too-fast", "speed_kmh: 400\n", "speed_kmh", "expected a number > 0 and <= 300, got 400"),
-    ("ts-too-small", "ts_s: 0.0001\n", "ts_s", ">= 0.001"),
+    ("ts-too-small", "ts_s: 0.0001\n", "ts_s", ">= 0.005"),
     ("negative-seed", "seed: -1\n", "seed", "expected an integer >= 0"),
     (
         "np-min-low",
