@@ -93,6 +93,7 @@ def overrides_for(controller: str, np_: int, *, delay_peak_ts: float | None) -> 
     """
     ov: dict[str, object] = {"controller.kind": controller}
     if controller == "um-ampc":
+        ov["controller.horizon.scaling"] = "paper"  # np_min / np_max pin Np in periods
         ov["controller.horizon.np_min"] = np_
         ov["controller.horizon.np_max"] = np_
         if delay_peak_ts is not None:

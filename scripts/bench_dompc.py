@@ -331,7 +331,8 @@ class _DoMpcSide:
     """do-mpc's ``make_step`` over a slice of the recording (the other side of a pass)."""
 
     def __init__(self, scn: Scenario, rec: RecordedInputs) -> None:
-        self.ref = DoMpcReference(bc.fresh_controller(scn), scn.controller.np, scn.controller.nc)
+        np_, nc = scn.controller.horizons(scn.ts_s)
+        self.ref = DoMpcReference(bc.fresh_controller(scn), np_, nc)
         n = len(rec.inputs)
         self.rec = rec
         self.wall, self.cpu = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)

@@ -350,35 +350,68 @@ class RayleighDelay(_Clipped):
         return edge(a) - edge(b) + s * math.sqrt(math.pi / 2) * (erf(b) - erf(a))
 
 
-def load_trace(path: Path) -> FloatArray:
-    """Delays from a text file: one value in seconds per line, ``#`` starts a comment."""
+def load_trace(path: Path, ts: float | None = None) -> FloatArray:
+    """Delays from a text file, one per command; ``#`` starts a comment.
+
+    Two layouts: one delay in seconds per line (the n-th command gets the n-th delay), or a
+    CSV of ``t, delay`` (seconds; an optional header line such as ``t,delay``).  A timed
+    record is a zero-order hold: a command sent ``k Ts`` after the first record's time gets
+    the delay of the last record at or before it; the record repeats after its span (last t
+    - first t + the last spacing).  It is resampled at ``ts`` here, so both layouts become
+    one delay per command.  Bad lines are one ScenarioError naming the line.
+    """
+    field = "delay.trace_file"
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(
-            str(path), "delay.trace_file", f"expected a readable text file of delays, got {exc}"
+            str(path), field, f"expected a readable text file of delays, got {exc}"
         ) from exc
-    values: list[float] = []
+    rows: list[tuple[float, ...]] = []
+    width = 0
     for lineno, line in enumerate(text.splitlines(), start=1):
         item = line.split("#", 1)[0].strip()
         if not item:
             continue
-        try:
-            v = float(item)
-        except ValueError:
-            v = math.nan
-        if not (math.isfinite(v) and v >= 0):
+        parts = [p.strip() for p in item.split(",")]
+        nums: list[float] = []
+        for part in parts:
+            try:
+                nums.append(float(part))
+            except ValueError:
+                nums.append(math.nan)
+        if not rows and width == 0 and len(parts) == 2 and all(math.isnan(v) for v in nums):
+            width = 2  # a header line such as "t,delay"
+            continue
+        if len(parts) not in (1, 2) or (width and len(parts) != width):
+            want = (
+                "one delay" if width == 1 else "t, delay" if width == 2 else "a delay or t, delay"
+            )
+            raise ScenarioError(str(path), field, f"line {lineno}: expected {want}, got '{item}'")
+        width = len(parts)
+        if not all(math.isfinite(v) for v in nums) or nums[-1] < 0:
+            what = "a delay in seconds >= 0" if width == 1 else "t and a delay >= 0, in seconds"
+            raise ScenarioError(str(path), field, f"line {lineno}: expected {what}, got '{item}'")
+        if width == 2 and rows and nums[0] <= rows[-1][0]:
             raise ScenarioError(
                 str(path),
-                "delay.trace_file",
-                f"line {lineno}: expected a delay in seconds >= 0, got '{item}'",
+                field,
+                f"line {lineno}: expected t increasing (after {rows[-1][0]!r}), got {nums[0]!r}",
             )
-        values.append(v)
-    if not values:
-        raise ScenarioError(
-            str(path), "delay.trace_file", "expected at least one delay value, got none"
-        )
-    return np.asarray(values, dtype=np.float64)
+        rows.append(tuple(nums))
+    if not rows:
+        raise ScenarioError(str(path), field, "expected at least one delay value, got none")
+    if width == 1:
+        return np.asarray([r[0] for r in rows], dtype=np.float64)
+    if ts is None:
+        raise ConfigError(f"{path}: a timed (t, delay) trace needs the sample time Ts")
+    t = np.asarray([r[0] for r in rows], dtype=np.float64)
+    d = np.asarray([r[1] for r in rows], dtype=np.float64)
+    last_gap = float(t[-1] - t[-2]) if t.size > 1 else ts
+    n = max(1, round((float(t[-1] - t[0]) + last_gap) / ts))
+    idx = np.searchsorted(t, t[0] + ts * np.arange(n) + 1e-12, side="right") - 1
+    out: FloatArray = d[np.clip(idx, 0, t.size - 1)]
+    return out
 
 
 class TraceDelay:
@@ -493,13 +526,15 @@ def _rayleigh(cfg: DelayConfig, peak: float | None, base_dir: Path | None) -> De
     return RayleighDelay(_need(cfg.scale_s, peak, 1 / 3, "scale_s"), peak, cfg.clip)
 
 
-def _trace(cfg: DelayConfig, peak: float | None, base_dir: Path | None) -> DelaySampler:
+def _trace(
+    cfg: DelayConfig, peak: float | None, base_dir: Path | None, ts: float | None = None
+) -> DelaySampler:
     if not cfg.trace_file:
         raise ConfigError("delay.trace_file: expected a file name for kind 'trace'")
     path = Path(cfg.trace_file)
     if not path.is_absolute() and base_dir is not None:
         path = base_dir / path
-    return TraceDelay(load_trace(path), peak, cfg.clip, source=str(path))
+    return TraceDelay(load_trace(path, ts), peak, cfg.clip, source=str(path))
 
 
 SamplerFactory = Callable[[DelayConfig, float | None, Path | None], DelaySampler]
@@ -542,4 +577,6 @@ def make_sampler(cfg: DelayConfig, *, ts: float, base_dir: Path | None) -> Delay
             if field not in uses and getattr(cfg, field) is not None:
                 used = ", ".join(uses) if uses else "no parameters"
                 raise ConfigError(f"delay.{field}: not used by kind '{cfg.kind}' (it uses {used})")
+    if factory is _trace:  # a timed trace is resampled at Ts
+        return _trace(cfg, cfg.peak(ts), base_dir, ts)
     return factory(cfg, cfg.peak(ts), base_dir)

@@ -485,8 +485,8 @@ def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) 
 
     Overrides (``{"seed": 3, "delay.peak_ts": 2}``) are applied to the parsed YAML before
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
-    checked with :func:`resolve_trace_file`.  A horizon previewing less than the stated minimum emits
-    one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
+    checked with :func:`resolve_trace_file`.  A horizon previewing less than the stated
+    minimum emits one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)

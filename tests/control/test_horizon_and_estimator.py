@@ -13,7 +13,9 @@ from hilbench.scenario.model import DelayEstimatorConfig, HorizonConfig
 
 @pytest.mark.parametrize(("tau_ms", "expected"), [(10, 17), (30, 22), (60, 29)])
 def test_eq8_reading_gives_the_papers_horizon_range(tau_ms: float, expected: int) -> None:
-    np_, nc = adaptive_horizon(HorizonConfig(scaling="paper"), vx=120 / 3.6, curvature=0.0, tau_s=tau_ms / 1e3)
+    np_, nc = adaptive_horizon(
+        HorizonConfig(scaling="paper"), vx=120 / 3.6, curvature=0.0, tau_s=tau_ms / 1e3
+    )
     assert np_ == expected
     assert nc == round(expected / 4)
 

@@ -65,3 +65,30 @@ def test_trace_clip_to_peak(tmp_path: Path) -> None:
     np.testing.assert_array_equal(sat.draw_many(rng, 3), [0.01, 0.03, 0.02])
     with pytest.raises(ScenarioError, match="<= the peak"):
         TraceDelay(np.array([0.05]), peak=0.01)
+
+
+def test_timed_csv_trace_is_a_zero_order_hold_resampled_at_ts(tmp_path: Path) -> None:
+    # records at 0, 0.05 and 0.06 s: span 0.06 + last spacing 0.01 = 0.07 s = 7 commands at 10 ms
+    write(tmp_path, "t,delay\n0.00, 0.010\n0.05, 0.030  # a burst\n0.06, 0.000\n", "t.csv")
+    s = make_sampler(DelayConfig(kind="trace", trace_file="t.csv"), ts=0.01, base_dir=tmp_path)
+    rng = np.random.default_rng(0)
+    got = list(s.draw_many(rng, 9))
+    assert got == [0.010] * 5 + [0.030, 0.000] + [0.010] * 2
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "want"),
+    [
+        ("0.0,0.01\n0.0,0.02\n", 2, "t increasing"),
+        ("0.0,0.01\n0.02\n", 2, "expected t, delay"),
+        ("0.01\n0.0,0.02\n", 2, "expected one delay"),
+        ("0.0,0.01\n0.1,-0.02\n", 2, "delay >= 0"),
+        ("0.0,0.01,0.3\n", 1, "a delay or t, delay"),
+    ],
+)
+def test_bad_timed_trace_names_the_line(tmp_path: Path, text: str, line: int, want: str) -> None:
+    p = write(tmp_path, text, "bad.csv")
+    with pytest.raises(ScenarioError) as err:
+        load_trace(p, 0.02)
+    msg = str(err.value)
+    assert "\n" not in msg and str(p) in msg and f"line {line}:" in msg and want in msg

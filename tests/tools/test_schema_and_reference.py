@@ -63,7 +63,7 @@ def test_reference_lists_every_field_with_units_and_ranges() -> None:
     assert len(paths) == len(set(paths)) > 80
     for path in paths:
         assert f"| `{path}` |" in text, path
-    assert "| `ts_s` | float | s | `0.02` | [0.001, 0.2] |" in text
+    assert "| `ts_s` | float | s | `0.02` | [0.005, 0.1] |" in text
     assert "| `duration_s` | float or `null` | s | `null` | (0, 3600] |" in text
     assert "| `delay.peak_ts` | float or `null` | multiples of Ts | `null` | > 0 |" in text
     assert "| `controller.du_max_rad_per_s` | float | rad/s |" in text

@@ -31,3 +31,19 @@ def test_stretched_path_is_within_both_limits(kmh: float) -> None:
     assert float(t.y((s["3"].x0 + s["3"].x1) / 2)) == pytest.approx(y3)
     assert float(t.y(s["5"].x1)) == pytest.approx(y5)
     assert s["2"].x1 - s["2"].x0 > 13.5
+
+
+@pytest.mark.parametrize("mu", [0.3, 1.0])
+@pytest.mark.parametrize("kmh", [40.0, 80.0, 120.0])
+def test_followable_path_for_any_speed_and_mu_keeps_a_y_within_the_margin(
+    kmh: float, mu: float
+) -> None:
+    # the generated path (through the gates where possible, else stretched), sampled densely:
+    # v^2 |curvature| <= 0.8 mu g everywhere, and the car is not asked for much less
+    v = kmh / 3.6
+    t = make_track(TrackConfig(kind="iso3888-followable"), speed_mps=v, mu=mu)
+    xs = np.linspace(t.x_start, t.x_end, 60001)
+    a_y = v * v * np.abs(t.curvature(xs))
+    limit = 0.8 * mu * 9.81
+    assert float(np.max(a_y)) <= limit * 1.001
+    assert bool(np.all(np.isfinite(a_y)))
