@@ -51,6 +51,7 @@ __all__ = [
     "parse_override",
     "resolve_confined",
     "resolve_trace_file",
+    "resolve_waypoints_file",
     "scenario_from_text",
 ]
 
@@ -485,13 +486,23 @@ def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) 
 
     Overrides (``{"seed": 3, "delay.peak_ts": 2}``) are applied to the parsed YAML before
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
-    checked with :func:`resolve_trace_file`.  A horizon previewing less than the stated
-    minimum emits one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
+    checked with :func:`resolve_trace_file`.  A ``track.waypoints_file`` is resolved the same
+    way, read and checked, and its points carried inline in ``track.waypoints`` (so the
+    resolved scenario, and every node reading it, needs no file).  A horizon previewing less
+    than the stated minimum emits one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
     if scenario.delay.trace_file is not None:
         resolve_trace_file(scenario, path)
+    track = scenario.track
+    if track.kind == "waypoints" and track.waypoints is None:
+        from hilbench.track.waypoints import read_waypoints  # the track layer imports us
+
+        points = read_waypoints(resolve_waypoints_file(scenario, path))
+        scenario = scenario.model_copy(
+            update={"track": track.model_copy(update={"waypoints": points})}
+        )
     warn_preview(scenario, str(path))
     return scenario
 
@@ -510,6 +521,11 @@ def resolve_trace_file(scenario: Scenario, scenario_path: Path) -> Path:
     nor a link can escape.  Absolute paths are accepted only inside a root.
     """
     return resolve_confined(scenario.delay.trace_file, "delay.trace_file", scenario_path)
+
+
+def resolve_waypoints_file(scenario: Scenario, scenario_path: Path) -> Path:
+    """The absolute path of ``track.waypoints_file``, confined like a trace file."""
+    return resolve_confined(scenario.track.waypoints_file, "track.waypoints_file", scenario_path)
 
 
 def resolve_confined(raw: str | None, field: str, scenario_path: Path) -> Path:

@@ -51,10 +51,40 @@ class _Frozen(BaseModel):
 class TrackConfig(_Frozen):
     """Reference path.  ``iso3888-centreline`` is the paper's target (ISO 3888-2 DLC)."""
 
-    kind: Literal["iso3888-centreline", "iso3888-followable", "tanh"] = "iso3888-centreline"
+    kind: Literal[
+        "iso3888-centreline", "iso3888-followable", "tanh", "waypoints", "iso3888-1-centreline"
+    ] = "iso3888-centreline"
     lead_in_m: Annotated[float, Field(ge=100, le=10000)] = 100.0
     run_out_m: Annotated[float, Field(ge=0, le=10000)] = 60.0
     vehicle_width_m: Annotated[float, Field(gt=0.5, lt=3.0)] = 1.8
+    waypoints_file: str | None = Field(
+        default=None,
+        description=(
+            "kind waypoints: CSV of x,y[,speed] (m, m/s; '#' comments, optional header), "
+            "relative to the scenario file (inside its directory tree or the repository's "
+            "scenarios/). Read when the scenario is loaded and carried inline in waypoints."
+        ),
+    )
+    waypoints: list[list[float]] | None = Field(
+        default=None,
+        description=(
+            "kind waypoints: the points [[x, y(, speed)], ...] inline (filled from "
+            "waypoints_file on load; when given, the file is not read). x must increase."
+        ),
+    )
+    smoothing: NonNeg | None = Field(
+        default=None,
+        description=(
+            "kind waypoints: null = natural cubic spline through the points; a number = the "
+            "penalty lam of scipy's make_smoothing_spline (larger: smoother, off the points)."
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _waypoints(self) -> TrackConfig:
+        if self.kind == "waypoints" and self.waypoints is None and not self.waypoints_file:
+            raise ValueError("kind 'waypoints' needs waypoints_file (or waypoints)")
+        return self
 
 
 class VehicleConfig(_Frozen):

@@ -8,8 +8,10 @@ from hilbench.errors import ConfigError
 from hilbench.scenario.model import TrackConfig
 from hilbench.track.base import Track
 from hilbench.track.iso3888 import Iso3888Centreline, Iso3888Followable
+from hilbench.track.iso3888_1 import Iso3888Part1Centreline
 from hilbench.track.stretched import StretchedLaneChange
 from hilbench.track.tanh import TanhDoubleLaneChange
+from hilbench.track.waypoints import WaypointTrack
 
 __all__ = ["TrackFactory", "make_track", "register_track", "track_kinds"]
 
@@ -37,10 +39,25 @@ def _tanh(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
     return TanhDoubleLaneChange(cfg.lead_in_m, cfg.run_out_m)
 
 
+def _waypoints(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
+    if cfg.waypoints is None:
+        raise ConfigError(
+            "track.waypoints: expected the points (load the scenario file so that "
+            f"waypoints_file {cfg.waypoints_file!r} is read), got none"
+        )
+    return WaypointTrack(cfg.waypoints, smoothing=cfg.smoothing)
+
+
+def _iso3888_1(cfg: TrackConfig, speed_mps: float, mu: float) -> Track:
+    return Iso3888Part1Centreline(cfg.vehicle_width_m, cfg.lead_in_m, cfg.run_out_m)
+
+
 _REGISTRY: dict[str, TrackFactory] = {
     "iso3888-centreline": _centreline,
     "iso3888-followable": _followable,
     "tanh": _tanh,
+    "waypoints": _waypoints,
+    "iso3888-1-centreline": _iso3888_1,
 }
 
 

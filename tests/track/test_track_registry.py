@@ -32,7 +32,13 @@ def test_make_track_by_kind() -> None:
 
 
 def test_kinds_and_unknown_kind() -> None:
-    assert track_kinds() == ("iso3888-centreline", "iso3888-followable", "tanh")
+    assert track_kinds() == (
+        "iso3888-1-centreline",
+        "iso3888-centreline",
+        "iso3888-followable",
+        "tanh",
+        "waypoints",
+    )
     bogus = TrackConfig.model_construct(kind="figure-eight")
     with pytest.raises(ConfigError, match=r"track\.kind: expected one of"):
         make_track(bogus, speed_mps=20.0, mu=0.85)
