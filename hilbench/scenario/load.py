@@ -489,7 +489,8 @@ def load_scenario(path: Path, *, overrides: Mapping[str, object] | None = None) 
     checked with :func:`resolve_trace_file`.  A ``track.waypoints_file`` is resolved the same
     way, read and checked, and its points carried inline in ``track.waypoints`` (so the
     resolved scenario, and every node reading it, needs no file).  A horizon previewing less
-    than the stated minimum emits one :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
+    than the stated minimum emits one :class:`~hilbench.scenario.preview.HorizonWarning`
+    line (not an error).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
