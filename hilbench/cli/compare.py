@@ -141,7 +141,9 @@ def compare(
     distributions: Annotated[
         str,
         typer.Option(
-            "--distributions", help="Comma list: gaussian, uniform, exponential, rayleigh."
+            "--distributions",
+            help="Comma list: gaussian, uniform, exponential, rayleigh, scenario (the "
+            "scenario's own delay, e.g. a trace; one cell, labelled peak 0).",
         ),
     ] = "gaussian,uniform,exponential,rayleigh",
     peaks: Annotated[str, typer.Option("--peaks", help="Delay peaks, multiples of Ts.")] = "1,2,3",

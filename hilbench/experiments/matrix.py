@@ -20,6 +20,7 @@ from hilbench.experiments.tasks import RunTask
 __all__ = [
     "CONTROLLERS",
     "DISTRIBUTIONS",
+    "SCENARIO_DELAY",
     "CompareMatrix",
     "MatrixRun",
     "cell_name",
@@ -28,7 +29,10 @@ __all__ = [
 ]
 
 CONTROLLERS = ("mpc", "ampc", "um-ampc", "delay-predictor")
-DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh")
+DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh", "scenario")
+SCENARIO_DELAY = "scenario"
+"""The distribution label that keeps the scenario's own delay (e.g. a recorded trace): one
+cell per controller, not one per peak, labelled peak 0 (the scenario's delay is unchanged)."""
 
 
 def parse_list(text: str, *, option: str, choices: Sequence[str] | None = None) -> list[str]:
@@ -86,9 +90,14 @@ class CompareMatrix:
         """MPC when it is in the matrix, else the first controller listed."""
         return "mpc" if "mpc" in self.controllers else self.controllers[0]
 
+    def peaks_of(self, distribution: str) -> tuple[float | int, ...]:
+        """The peaks a distribution is run at (the scenario's own delay: one, labelled 0)."""
+        return (0,) if distribution == SCENARIO_DELAY else self.peaks
+
     @property
     def size(self) -> int:
-        return len(self.controllers) * len(self.distributions) * len(self.peaks) * self.seeds
+        cells = sum(len(self.peaks_of(d)) for d in self.distributions)
+        return len(self.controllers) * cells * self.seeds
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -140,7 +149,7 @@ def expand_matrix(
     out: list[MatrixRun] = []
     idx = 0
     for dist in matrix.distributions:
-        for peak in matrix.peaks:
+        for peak in matrix.peaks_of(dist):
             for i in range(matrix.seeds):
                 seed = matrix.base_seed + i
                 for ctrl in matrix.controllers:
@@ -151,10 +160,14 @@ def expand_matrix(
                         index=idx,
                         scenario_path=str(scenario_path),
                         overrides=(
-                            ("controller.kind", ctrl),
-                            ("delay.kind", dist),
-                            ("delay.peak_ts", peak),
-                            ("seed", seed),
+                            (("controller.kind", ctrl), ("seed", seed))
+                            if dist == SCENARIO_DELAY
+                            else (
+                                ("controller.kind", ctrl),
+                                ("delay.kind", dist),
+                                ("delay.peak_ts", peak),
+                                ("seed", seed),
+                            )
                         ),
                         out_dir=run_dir,
                         include_timing=include_timing,

@@ -167,3 +167,25 @@ def test_report_of_a_non_run_dir_exit_2(tmp_path: Path) -> None:
     res = runner.invoke(app, ["report", str(tmp_path)])
     assert res.exit_code == 2
     assert "metrics.json" in res.output
+
+
+def test_compare_with_the_scenarios_own_trace(tmp_path: Path) -> None:
+    (tmp_path / "rec.csv").write_text("t,delay\n0.0,0.01\n0.1,0.06\n0.2,0.02\n", encoding="utf-8")
+    scn = tmp_path / "trace.yaml"
+    scn.write_text(
+        "speed_kmh: 120.0\nts_s: 0.04\nduration_s: 1.2\n"
+        "delay: {kind: trace, trace_file: rec.csv}\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "cmp"
+    res = runner.invoke(
+        app,
+        ["compare", str(scn), "--controllers", "mpc,um-ampc", "--distributions", "scenario",
+         "--seeds", "1", "--workers", "1", "--out", str(out), "--no-svg"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert {(r["distribution"], r["peak_ts"]) for r in doc["runs"]} == {("scenario", 0)}
+    # the recorded delays, resampled at 40 ms: 10, 10, 10, 60, 60, 20, 20, 20 ms repeating
+    delays = [r["metrics"]["delay_s"] for r in doc["runs"]]
+    assert all(d["max"] == pytest.approx(0.06) and d["min"] == pytest.approx(0.01) for d in delays)

@@ -66,3 +66,19 @@ def test_matrix_option_errors(kw: dict[str, object], match: str) -> None:
     args.update(kw)
     with pytest.raises(ConfigError, match=match):
         CompareMatrix.from_options(**args)  # type: ignore[arg-type]
+
+
+def test_scenario_distribution_keeps_the_scenarios_own_delay(tmp_path: Path) -> None:
+    m = CompareMatrix.from_options(
+        controllers="mpc,um-ampc",
+        distributions="gaussian,scenario",
+        peaks="1,3",
+        seeds=2,
+        base_seed=0,
+    )
+    runs = expand_matrix(m, tmp_path / "s.yaml", runs_dir=tmp_path / "runs")
+    assert len(runs) == m.size == 2 * 2 * 2 + 1 * 2 * 2  # one cell for the scenario's delay
+    own = [r for r in runs if r.distribution == "scenario"]
+    assert {r.peak_ts for r in own} == {0}
+    assert all(set(r.task.override_map()) == {"controller.kind", "seed"} for r in own)
+    assert own[0].task.out_dir == str(tmp_path / "runs" / "scenario-p0-mpc")
