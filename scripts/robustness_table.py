@@ -68,10 +68,10 @@ def delayed(rows: list[dict[str, str]]) -> list[str]:
     for r in rows:
         by[_cell(r)][r["controller.kind"]][int(r["seed"])] = _mean(r)
     out = [
-        "| cell | n | MPC mean (cm) | "
+        "| cell | n | MPC mean (cm) | UM-AMPC mean (cm) | "
         + " | ".join(f"{k} vs MPC (%)" for k in KINDS[1:])
         + " | UM-AMPC better than MPC |",
-        "| --- | --- | --- | " + " | ".join("---" for _ in KINDS[1:]) + " | --- |",
+        "| --- | --- | --- | --- | " + " | ".join("---" for _ in KINDS[1:]) + " | --- |",
     ]
     for c, d in by.items():
         seeds = sorted(d["mpc"])
@@ -90,9 +90,13 @@ def delayed(rows: list[dict[str, str]]) -> list[str]:
                     verdict = "**no (worse)**"
                 else:
                     verdict = "not shown (CI spans 0)"
-        mpc = f"{ci.mean * 100:.2f}" + (f" ± {ci.half_width * 100:.2f}" if ci.half_width else "")
+        um = t_interval([d["um-ampc"][s] for s in seeds])
+        means = " | ".join(
+            f"{i.mean * 100:.2f}" + (f" ± {i.half_width * 100:.2f}" if i.half_width else "")
+            for i in (ci, um)
+        )
         out.append(
-            f"| {_label(c)} | {len(seeds)} | {mpc} | " + " | ".join(cols) + f" | {verdict} |"
+            f"| {_label(c)} | {len(seeds)} | {means} | " + " | ".join(cols) + f" | {verdict} |"
         )
     return out
 
