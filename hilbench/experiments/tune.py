@@ -149,8 +149,11 @@ class _Problem:
     def _tasks(self, points: FloatArray) -> list[RunTask]:
         tasks: list[RunTask] = []
         for p in range(points.shape[0]):
-            coeffs = tuple(
-                (f"controller.horizon.{k}", float(points[p, j])) for j, k in enumerate(COEFFS)
+            # Eq. 8 in the paper's form: under the time scaling's preview floor (0.8 s) the
+            # coefficients would mostly be inert (docs/modelling.md, "Horizons in seconds")
+            coeffs = (
+                ("controller.horizon.scaling", "paper"),
+                *((f"controller.horizon.{k}", float(points[p, j])) for j, k in enumerate(COEFFS)),
             )
             for i in range(self.s.seeds):
                 tasks.append(
