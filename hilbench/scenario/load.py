@@ -40,6 +40,7 @@ from pydantic_core import ErrorDetails
 from hilbench.errors import ScenarioError
 from hilbench.resources import SCENARIOS_DIR
 from hilbench.scenario.model import Scenario
+from hilbench.scenario.preview import warn_preview
 
 __all__ = [
     "MAX_DEPTH",
@@ -53,6 +54,7 @@ __all__ = [
     "resolve_fmu_file",
     "resolve_scenario_file",
     "resolve_trace_file",
+    "resolve_waypoints_file",
     "scenario_from_text",
     "set_lines",
 ]
@@ -497,7 +499,11 @@ def load_scenario(
     validation, so they are checked like the file's own values.  A ``delay.trace_file`` is
     checked with :func:`resolve_trace_file`, a ``plant.fmu_file`` with :func:`resolve_fmu_file`
     (the FMU's contents are checked when the plant is built, before a run starts); relative
-    ones start from the scenario's directory, or from ``files_dir`` when given.
+    ones start from the scenario's directory, or from ``files_dir`` when given.  A
+    ``track.waypoints_file`` is resolved the same way, read and checked, and its points
+    carried inline in ``track.waypoints`` (so the resolved scenario, and every node reading
+    it, needs no file).  A horizon previewing less than the stated minimum emits one
+    :class:`~hilbench.scenario.preview.HorizonWarning` line (not an error).
     """
     path = Path(path)
     scenario = scenario_from_text(_read_text(path), source=str(path), overrides=overrides)
@@ -508,6 +514,15 @@ def load_scenario(
         resolve_trace_file(scenario, anchor)
     if scenario.plant.fmu_file is not None:
         resolve_fmu_file(scenario, anchor)
+    track = scenario.track
+    if track.kind == "waypoints" and track.waypoints is None:
+        from hilbench.track.waypoints import read_waypoints  # the track layer imports us
+
+        points = read_waypoints(resolve_waypoints_file(scenario, anchor))
+        scenario = scenario.model_copy(
+            update={"track": track.model_copy(update={"waypoints": points})}
+        )
+    warn_preview(scenario, str(path))
     return scenario
 
 
@@ -524,6 +539,13 @@ def resolve_trace_file(scenario: Scenario, scenario_path: Path) -> Path:
 def resolve_fmu_file(scenario: Scenario, scenario_path: Path) -> Path:
     """The absolute path of ``plant.fmu_file`` (see :func:`resolve_scenario_file`)."""
     return resolve_scenario_file(scenario.plant.fmu_file, "plant.fmu_file", scenario_path)
+
+
+def resolve_waypoints_file(scenario: Scenario, scenario_path: Path) -> Path:
+    """The absolute path of ``track.waypoints_file`` (see :func:`resolve_scenario_file`)."""
+    return resolve_scenario_file(
+        scenario.track.waypoints_file, "track.waypoints_file", scenario_path
+    )
 
 
 def resolve_scenario_file(raw: str | None, field: str, scenario_path: Path) -> Path:
