@@ -93,12 +93,13 @@ def read_waypoints(path: Path) -> list[list[float]]:
     Every problem is one ScenarioError naming the file, ``track.waypoints_file``, the line
     and what was expected.
     """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(
-            str(path), FIELD, f"expected a readable CSV of x,y, got {exc}"
-        ) from None
+    from hilbench.errors import InputError
+    from hilbench.limits import read_text_input
+
+    try:  # a regular file, bounded like every input (a FIFO must not hang the loader)
+        text = read_text_input(path, "waypoints CSV")
+    except InputError as exc:
+        raise ScenarioError(str(path), FIELD, f"expected a readable CSV of x,y: {exc}") from None
     rows: list[list[float]] = []
     lines: list[str] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
