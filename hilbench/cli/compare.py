@@ -20,7 +20,7 @@ from hilbench.cli.common import (
     out_help,
     parse_sets,
 )
-from hilbench.cli.outdir import run_name, staged
+from hilbench.cli.outdir import default_out, run_name, staged
 from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -231,7 +231,8 @@ def compare(
         seeds=seeds,
         base_seed=scn.seed if base_seed is None else base_seed,
     )
-    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-compare"
+    base = Path("runs") / f"{run_name(scn.name)}-compare"
+    out_dir = out if out is not None else default_out(base, force=force)
     with staged(out_dir, force=force, keep=("results.json",)) as stage:
         plan = plan_compare(scenario, matrix, stage, bus=bus, base_overrides=tuple(sets.items()))
         with make_executor(executor, workers) as ex:

@@ -35,7 +35,7 @@ from pathlib import Path
 
 from hilbench.errors import InputError
 
-__all__ = ["MARKERS", "run_name", "staged"]
+__all__ = ["MARKERS", "default_out", "run_name", "staged"]
 
 #: Files that mark a directory as hilbench output (what ``--force`` may replace).
 MARKERS = (
@@ -68,6 +68,23 @@ def run_name(name: str) -> str:
         s = s.replace("__", "_")
     s = s.lstrip(".-_")[:_MAX_NAME].rstrip("._")
     return s or "run"
+
+
+def default_out(base: Path, *, force: bool = False) -> Path:
+    """The directory a command writes when no ``--out`` is given: ``base`` while it is free
+    (missing or empty), else the first free ``base-2``, ``base-3``, ...; so running the same
+    command twice keeps both runs instead of refusing the second (an explicit ``--out`` that
+    holds a run is still refused without ``--force``).  With ``force``: ``base`` itself."""
+    if force:
+        return base
+    for n in range(1, 10_000):
+        cand = base if n == 1 else base.with_name(f"{base.name}-{n}")
+        try:
+            if not cand.exists() or (cand.is_dir() and not any(cand.iterdir())):
+                return cand
+        except OSError:
+            return cand  # let the staging refuse it with its reason
+    raise InputError(f"{base}: 10000 earlier runs beside it; give --out")
 
 
 def _refuse(final: Path, why: str) -> InputError:

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from hilbench.cli.common import ForceOpt, JsonOpt, QuietOpt, console, guarded
-from hilbench.cli.outdir import staged
+from hilbench.cli.outdir import default_out, staged
 from hilbench.cli.sim import metrics_table
 from hilbench.errors import ConfigError, ScenarioError
 
@@ -63,7 +63,7 @@ def replay(
     if not scn_path.exists():
         raise ScenarioError(str(scn_path), "", "expected the run's scenario file (give --scenario)")
     scn = load_scenario(scn_path)
-    out_dir = out if out is not None else log.parent / "replay"
+    out_dir = out if out is not None else default_out(log.parent / "replay", force=force)
     vcu = log.parent / "vcu.csv"
     has_vcu = vcu.exists()
     if has_vcu:

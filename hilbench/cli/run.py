@@ -24,7 +24,7 @@ from hilbench.cli.common import (
 )
 from hilbench.cli.live import live_view
 from hilbench.cli.node import ChannelOpt, InterfaceOpt, check_channel
-from hilbench.cli.outdir import run_name, staged
+from hilbench.cli.outdir import default_out, run_name, staged
 from hilbench.cli.sim import metrics_table
 
 __all__ = ["run"]
@@ -70,7 +70,11 @@ def run(
     sets = parse_sets(set_)
     scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     iface = scn.bus.interface if interface == "auto" else interface
-    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-run-{scn.seed}"
+    out_dir = (
+        out
+        if out is not None
+        else default_out(Path("runs") / f"{run_name(scn.name)}-run-{scn.seed}", force=force)
+    )
     show = not (quiet or json_out)
 
     def announce(why: str) -> None:

@@ -21,7 +21,7 @@ from hilbench.cli.common import (
     parse_sets,
     seed_and_sets,
 )
-from hilbench.cli.outdir import run_name, staged
+from hilbench.cli.outdir import default_out, run_name, staged
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -99,7 +99,11 @@ def sim(
 
     sets = parse_sets(set_)
     scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
-    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-sim-{scn.seed}"
+    out_dir = (
+        out
+        if out is not None
+        else default_out(Path("runs") / f"{run_name(scn.name)}-sim-{scn.seed}", force=force)
+    )
     show = not (quiet or json_out)
     with (
         staged(out_dir, force=force, keep=()) as stage,

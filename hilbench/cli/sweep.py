@@ -18,7 +18,7 @@ from hilbench.cli.common import (
     parse_sets,
 )
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
-from hilbench.cli.outdir import run_name, staged
+from hilbench.cli.outdir import default_out, run_name, staged
 from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -116,7 +116,8 @@ def sweep(
                 raise ConfigError(f"--set {path}: {sweep_file} sweeps it")
         spec = spec.model_copy(update={"overrides": {**spec.overrides, **sets}})
     name = spec.name or sweep_file.stem
-    out_dir = out if out is not None else Path("runs") / f"sweep-{run_name(name)}"
+    base = Path("runs") / f"sweep-{run_name(name)}"
+    out_dir = out if out is not None else default_out(base, force=force)
     with staged(out_dir, force=force, keep=("results.json",)) as stage:
         runs = expand_sweep(spec, sweep_file, runs_dir=(stage / "runs") if traces else None)
         with make_executor(executor, workers) as ex:

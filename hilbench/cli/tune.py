@@ -21,7 +21,7 @@ from hilbench.cli.common import (
     parse_sets,
 )
 from hilbench.cli.compare import ExecutorOpt, SvgOpt, WorkersOpt, run_progress
-from hilbench.cli.outdir import run_name, staged
+from hilbench.cli.outdir import default_out, run_name, staged
 from hilbench.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -132,7 +132,8 @@ def tune(
         "tune: particles x iterations x seeds (+ the reference)",
         "or lower --particles, --iterations or --seeds",
     )
-    out_dir = out if out is not None else Path("runs") / f"{run_name(scn.name)}-tune"
+    base = Path("runs") / f"{run_name(scn.name)}-tune"
+    out_dir = out if out is not None else base if resume else default_out(base, force=force)
     # --resume continues this tune's own checkpoint in place; a new tune is staged
     place: AbstractContextManager[Path] = (
         nullcontext(out_dir)

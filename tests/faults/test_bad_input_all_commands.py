@@ -1030,3 +1030,35 @@ def test_memory_stays_flat_for_inputs_that_would_blow_up(w: dict[str, Path]) -> 
         tracemalloc.stop()
     print(f"python heap peak over the six refusals: {peak / 2**20:.1f} MiB")
     assert peak < 64 << 20, f"peak {peak / 2**20:.1f} MiB"
+
+
+@pytest.mark.parametrize("cmd", ["sim", "replay"])
+def test_without_out_a_second_run_goes_beside_the_first(
+    w: dict[str, Path], monkeypatch: pytest.MonkeyPatch, cmd: str
+) -> None:
+    """No --out twice: both runs are kept (the second in <default>-2), nothing is refused;
+    --force writes the default itself again."""
+    cwd = w["t"] / "again"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    if cmd == "sim":
+        argv, parent = ["sim", str(w["scn"]), "-q"], cwd / "runs"
+    else:
+        src = cwd / "bench"
+        shutil.copytree(w["runlog"].parent, src)
+        argv, parent = ["replay", str(src / w["runlog"].name), "-q"], src
+
+    def runs() -> list[str]:
+        return sorted(p.name for p in parent.iterdir() if p.is_dir() and not p.name.startswith("."))
+
+    first = runner.invoke(app, argv)
+    assert first.exit_code == 0, first.output
+    made = runs()
+    second = runner.invoke(app, argv)
+    assert second.exit_code == 0, second.output
+    new = [n for n in runs() if n not in made]
+    assert len(new) == 1 and new[0].endswith("-2"), (made, runs())
+    assert "tracking_error_m" in json.loads((parent / new[0] / "metrics.json").read_text())
+    forced = runner.invoke(app, [*argv, "--force"])
+    assert forced.exit_code == 0, forced.output
+    assert runs() == sorted([*made, *new])
