@@ -158,6 +158,7 @@ def record(scn: Scenario) -> Recording:
     bench = build_bench(scn)
     track, vcu, gw, sbw = bench.track, bench.vcu, bench.gateway, bench.sbw
     ctrl = vcu.controller
+    assert isinstance(ctrl, PredictiveController)
     rec = Recording()
     inner = ctrl.step
 
@@ -191,7 +192,9 @@ def record(scn: Scenario) -> Recording:
 
 def fresh_controller(scn: Scenario) -> PredictiveController:
     """A controller built exactly as the bench builds it."""
-    return build_bench(scn).vcu.controller
+    ctrl = build_bench(scn).vcu.controller
+    assert isinstance(ctrl, PredictiveController)
+    return ctrl
 
 
 @dataclass

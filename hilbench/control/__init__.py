@@ -5,9 +5,10 @@ from hilbench.control.delay_estimator import DelayEstimator
 from hilbench.control.horizon import adaptive_horizon
 from hilbench.control.model import ModelParams
 from hilbench.control.predictive import PredictiveController, Strategy
-from hilbench.control.registry import CONTROLLERS, make_controller
+from hilbench.control.registry import BUILTINS, CONTROLLERS, build_controller, make_controller
 
 __all__ = [
+    "BUILTINS",
     "CONTROLLERS",
     "ControlOutput",
     "Controller",
@@ -16,5 +17,6 @@ __all__ = [
     "PredictiveController",
     "Strategy",
     "adaptive_horizon",
+    "build_controller",
     "make_controller",
 ]

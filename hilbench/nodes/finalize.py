@@ -18,6 +18,7 @@ from hilbench.metrics import write_metrics_json
 from hilbench.replay.decode import LogDecoder, read_vcu_csv
 from hilbench.scenario import Scenario
 from hilbench.sim.record import ControllerInfo, RunRecorder, faults_block
+from hilbench.sim.runner import controller_label
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 
@@ -60,7 +61,7 @@ def decode_run(
                 nxt = next(infos, None)
             info = nxt[1] if nxt is not None and nxt[0] == r.k else None
             rec.add(dataclasses.replace(r, controller=info))
-        result = rec.result(controller=scn.controller.kind, seed=scn.seed)
+        result = rec.result(controller=controller_label(scn), seed=scn.seed)
     st = dec.stats
     common = sorted(set(st.recovered_delays) & set(st.drawn_delays))
     errs = [abs(st.recovered_delays[s] - st.drawn_delays[s]) for s in common]
@@ -84,6 +85,9 @@ def decode_run(
         command_fallbacks=_int_or_none(vcu_stats, "command_fallbacks"),
         state_holds=_int_or_none(vcu_stats, "state_holds"),
     )
+    guard = (vcu_stats or {}).get("controller_guard")
+    if isinstance(guard, dict):
+        result["controller_guard"] = guard
     return result, dec
 
 

@@ -33,6 +33,7 @@ from typing import Any
 from hilbench.bus.codec import Codec
 from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
 from hilbench.bus.netns import netns_available
+from hilbench.control.plugin import GuardedController
 from hilbench.errors import BusError, ConfigError, NodeError
 from hilbench.nodes.affinity import lockstep_cpu, pin_this_thread
 from hilbench.nodes.base import Node
@@ -133,6 +134,9 @@ def node_stats(node: Node) -> dict[str, Any]:
         out["state_holds"] = node.state_holds
         out["command_fallbacks"] = node.command_fallbacks
         out["state_frames_rejected"] = node.states.rejected
+        ctl = node.core.controller
+        if isinstance(ctl, GuardedController):
+            out["controller_guard"] = ctl.report()
     if isinstance(node, GatewayNode):
         out["injected"] = node.injected
         if node.release_error.count:

@@ -6,7 +6,7 @@ schema generated from these classes.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -15,6 +15,7 @@ __all__ = [
     "ClockConfig",
     "ConstraintConfig",
     "ControllerConfig",
+    "ControllerGuardConfig",
     "CorruptConfig",
     "DaqpConfig",
     "DelayConfig",
@@ -139,10 +140,39 @@ class DaqpConfig(_Frozen):
     iter_limit: Annotated[int, Field(ge=1, le=1000000)] = 1000  # active-set iterations
 
 
-class ControllerConfig(_Frozen):
-    """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
+class ControllerGuardConfig(_Frozen):
+    """Containment of a plugin controller (docs/plugins.md).
 
-    kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
+    A step that raises, returns NaN/inf or a finite angle beyond ``u_max_deg``, or takes
+    longer than ``budget_ts`` x Ts of wall time is counted by kind; the command sent is the
+    last valid one (raise, NaN/inf, overrun) or the angle clipped to +-u_max (out of range).
+    ``budget_ts: null`` disables the time check (a run is then deterministic whatever the
+    host load).
+    """
+
+    budget_ts: Annotated[float, Field(gt=0, le=100)] | None = 1.0
+
+
+class ControllerConfig(_Frozen):
+    """The controller and its parameters (defaults: G's MPC, REFERENCE.md).
+
+    ``kind`` picks a built-in (the four predictive controllers of the paper, the textbook
+    baselines ``stanley``, ``pure-pursuit`` and ``lqr-preview``) or ``plugin``: then
+    ``plugin`` names the factory (``package.module:factory``, or the name of an entry point
+    in the group ``hilbench.controllers``) and ``params`` is handed to it (docs/plugins.md).
+    The baselines read their gains from ``params`` too (docs/modelling.md).
+    """
+
+    kind: Literal[
+        "mpc",
+        "ampc",
+        "um-ampc",
+        "delay-predictor",
+        "stanley",
+        "pure-pursuit",
+        "lqr-preview",
+        "plugin",
+    ] = "mpc"
     solver: Literal["daqp", "osqp"] = "daqp"  # daqp: dense active set (exact); osqp: ADMM
     np: Annotated[int, Field(ge=1, le=200)] = 20
     nc: Annotated[int, Field(ge=1, le=200)] = 5
@@ -161,11 +191,18 @@ class ControllerConfig(_Frozen):
     constraints: ConstraintConfig = ConstraintConfig()
     osqp: OsqpConfig = OsqpConfig()
     daqp: DaqpConfig = DaqpConfig()
+    plugin: Annotated[str, Field(min_length=1, max_length=300)] | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    guard: ControllerGuardConfig = ControllerGuardConfig()
 
     @model_validator(mode="after")
     def _nc(self) -> ControllerConfig:
         if self.nc > self.np:
             raise ValueError("nc must not exceed np")
+        if self.kind == "plugin" and self.plugin is None:
+            raise ValueError("kind 'plugin' needs plugin (package.module:factory or a name)")
+        if self.kind != "plugin" and self.plugin is not None:
+            raise ValueError(f"plugin is only read with kind 'plugin', got kind {self.kind!r}")
         return self
 
 

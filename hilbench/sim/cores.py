@@ -18,8 +18,7 @@ import numpy as np
 
 from hilbench.bus.e2e import COUNTER_MODULO, CounterGuard, E2EVerdict
 from hilbench.bus.messages import GwFault, SafeReaction
-from hilbench.control.base import ControlOutput
-from hilbench.control.predictive import PredictiveController
+from hilbench.control.base import Controller, ControlOutput
 from hilbench.delay.clock import TIME_TOL_S, SbwClock
 from hilbench.delay.distributions import DelaySampler
 from hilbench.delay.mailbox import SbwMailbox
@@ -57,7 +56,7 @@ class VcuCore:
     compute from.
     """
 
-    def __init__(self, controller: PredictiveController) -> None:
+    def __init__(self, controller: Controller) -> None:
         self.controller = controller
         self.seq = 0
         self._arrivals: list[ArrivalReport] = []

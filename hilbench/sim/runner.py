@@ -19,7 +19,8 @@ from hilbench.bus.codec import DEFAULT_DBC, Codec
 from hilbench.bus.e2e import COUNTER_MODULO
 from hilbench.bus.quantise import BusQuantiser
 from hilbench.control.model import ModelParams
-from hilbench.control.registry import make_controller
+from hilbench.control.plugin import GuardedController
+from hilbench.control.registry import build_controller
 from hilbench.delay import SbwClock, SbwMailbox, make_sampler
 from hilbench.delay.distributions import ConstantDelay, DelaySampler, NoDelay, TraceDelay
 from hilbench.errors import BusError, ConfigError
@@ -40,6 +41,7 @@ __all__ = [
     "build_gateway",
     "build_sbw",
     "build_vcu",
+    "controller_label",
     "counter_window",
     "latch_info",
     "max_steps",
@@ -74,12 +76,23 @@ def model_params(p: VehicleParams) -> ModelParams:
     return ModelParams(mass=p.mass, iz=p.iz, lf=p.lf, lr=p.lr, cf=p.cf, cr=p.cr)
 
 
+def controller_label(scn: Scenario) -> str:
+    """The controller's name in metrics.json: the kind, or ``plugin:<spec>`` for a plugin."""
+    cfg = scn.controller
+    return f"plugin:{cfg.plugin}" if cfg.kind == "plugin" else cfg.kind
+
+
 def build_vcu(scn: Scenario) -> VcuCore:
     """The VCU core: the scenario's controller on the scenario's track."""
     params = VehicleParams.from_config(scn.vehicle)
     track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
-    controller = make_controller(
-        scn.controller, track=track, params=model_params(params), ts=scn.ts_s, mu=params.mu
+    controller = build_controller(
+        scn.controller,
+        track=track,
+        params=model_params(params),
+        ts=scn.ts_s,
+        mu=params.mu,
+        scenario=scn,
     )
     return VcuCore(controller)
 
@@ -279,9 +292,11 @@ def simulate(
             )
             if progress is not None:
                 progress(k + 1, n_max)
-        result = rec.result(controller=scn.controller.kind, seed=scn.seed)
+        result = rec.result(controller=controller_label(scn), seed=scn.seed)
         steps = rec.steps
-    result["relaxations"] = vcu.controller.relaxations
+    result["relaxations"] = int(getattr(vcu.controller, "relaxations", 0))
+    if isinstance(vcu.controller, GuardedController):
+        result["controller_guard"] = vcu.controller.report()
     result["complete"] = True
     rej_crc, rej_counter, safe, _ = sbw.fault_state()
     result["faults"] = faults_block(

@@ -1,0 +1,323 @@
+"""Bring your own controller: the factory context, the resolver and the containment guard.
+
+A controller factory is any callable ``factory(ctx: ControllerContext) -> controller`` where the
+controller has ``reset()`` and ``step(state, feedback)`` (docs/plugins.md).  It is named by
+
+* a built-in name (``mpc``, ``stanley``, ...: :data:`hilbench.control.registry.BUILTINS`),
+* ``package.module:attr`` (imported on demand), or
+* the name of an entry point in the group ``hilbench.controllers`` (``importlib.metadata``).
+
+Every failure to get a controller out of a name is one :class:`PluginError` line naming the
+plugin; a factory's own pydantic validation of ``controller.params`` becomes one line naming
+the field (``controller.params.gain: ...``).
+
+:class:`GuardedController` wraps a plugin so that nothing it does can crash the bench or
+corrupt the log: a step that raises, returns NaN/inf, a finite angle beyond the configured
+limit, or takes longer than the time budget is counted by kind and replaced by a safe output
+(the last valid command; an out-of-range angle is clipped instead).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, runtime_checkable
+
+from pydantic import BaseModel, ValidationError
+
+from hilbench.control.base import ControlOutput
+from hilbench.delay.types import DelayFeedback
+from hilbench.errors import ConfigError
+from hilbench.vehicle.state import VehicleState
+
+if TYPE_CHECKING:
+    from hilbench.control.model import ModelParams
+    from hilbench.scenario.model import Scenario
+    from hilbench.track.base import Track
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "FAULT_KINDS",
+    "ControllerContext",
+    "ControllerFactory",
+    "GuardedController",
+    "PluginController",
+    "PluginError",
+    "entry_point_names",
+    "load_factory",
+    "params_error",
+]
+
+#: The entry-point group an installed package lists its controller factories in.
+ENTRY_POINT_GROUP = "hilbench.controllers"
+
+#: The fault kinds the guard counts (metrics.json ``controller_guard``).
+FAULT_KINDS = ("raised", "non_finite", "out_of_range", "overrun")
+
+P = TypeVar("P", bound=BaseModel)
+
+
+class PluginError(ConfigError):
+    """A plugin could not be found, imported, or built (one line naming the plugin)."""
+
+
+@runtime_checkable
+class PluginController(Protocol):
+    """What a factory returns: ``reset`` and ``step``, nothing else is required.
+
+    ``step`` returns the target front-wheel angle in rad, as a float or a
+    :class:`~hilbench.control.base.ControlOutput` (then its ``status``, ``np``, ``nc`` and
+    delay fields go into vcu.csv / trace.csv as the built-ins' do).
+    """
+
+    def reset(self) -> None: ...
+
+    def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput | float: ...
+
+
+@dataclass(frozen=True)
+class ControllerContext:
+    """Everything a factory gets: the validated scenario and what follows from it.
+
+    ``scenario`` is None only when a library caller builds a controller without one.
+    ``track``: the reference path (``y(x)``, ``heading(x)``, ``curvature(x)``); ``model``: the
+    plant's nominal single-track parameters; ``ts``: the sample period (s); ``mu``: the road
+    friction; ``u_max_rad`` / ``du_max_rad_per_s``: the steering limits of the scenario
+    (``controller.u_max_deg``, ``controller.du_max_rad_per_s``); ``params``: the free mapping
+    ``controller.params``; ``name``: the label of the controller in metrics and tables.
+    """
+
+    scenario: Scenario | None
+    track: Track
+    model: ModelParams
+    ts: float
+    mu: float
+    u_max_rad: float
+    du_max_rad_per_s: float
+    params: Mapping[str, Any] = field(default_factory=dict)
+    name: str = "plugin"
+
+    def parse_params(self, model: type[P]) -> P:
+        """``params`` validated by ``model``; a validation error is one line naming the field."""
+        try:
+            return model.model_validate(dict(self.params))
+        except ValidationError as exc:
+            raise params_error(exc) from None
+
+
+ControllerFactory = Callable[[ControllerContext], Any]
+
+
+def params_error(exc: ValidationError) -> ConfigError:
+    """The first error of ``exc`` as ``controller.params.<field>: <message>, got <value>``."""
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err.get("loc", ()))
+    where = "controller.params" + (f".{loc}" if loc else "")
+    msg = " ".join(str(err.get("msg", "invalid")).split())
+    got = err.get("input")
+    shown = "" if err.get("type") == "missing" else f", got {got!r}"[:120]
+    return ConfigError(f"{where}: {msg}{shown}")
+
+
+def entry_point_names() -> list[str]:
+    """Names of the controllers installed packages list in :data:`ENTRY_POINT_GROUP`."""
+    return sorted({ep.name for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)})
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def load_factory(spec: str) -> ControllerFactory:
+    """The factory named by ``spec`` (``module:attr`` or an entry-point name), imported now.
+
+    Raises :class:`PluginError` naming ``spec`` when the module does not import, the
+    attribute is missing or not callable, or no entry point has that name.
+    """
+    where = f"controller.plugin: {spec!r}"
+    if ":" in spec:
+        mod_name, _, attr = spec.partition(":")
+        if not mod_name or not attr:
+            raise PluginError(f"{where}: expected package.module:factory")
+        try:
+            obj: Any = importlib.import_module(mod_name)
+        except Exception as exc:
+            raise PluginError(f"{where}: cannot import {mod_name!r} ({_one_line(exc)})") from None
+        for part in attr.split("."):
+            try:
+                obj = getattr(obj, part)
+            except AttributeError:
+                raise PluginError(f"{where}: module {mod_name!r} has no {attr!r}") from None
+    else:
+        eps = [ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)]
+        match = [ep for ep in eps if ep.name == spec]
+        if not match:
+            known = ", ".join(sorted({ep.name for ep in eps})) or "none installed"
+            raise PluginError(
+                f"{where}: expected package.module:factory or an entry point of group "
+                f"{ENTRY_POINT_GROUP} ({known})"
+            )
+        try:
+            obj = match[0].load()
+        except Exception as exc:
+            raise PluginError(
+                f"{where}: entry point {match[0].value!r} does not load ({_one_line(exc)})"
+            ) from None
+    if not callable(obj):
+        raise PluginError(f"{where}: expected a callable factory, got {type(obj).__name__}")
+    return obj  # type: ignore[no-any-return]
+
+
+def build_plugin(spec: str, ctx: ControllerContext) -> PluginController:
+    """Call the factory of ``spec`` with ``ctx``; check what it returns."""
+    factory = load_factory(spec)
+    try:
+        ctl = factory(ctx)
+    except ConfigError:
+        raise
+    except ValidationError as exc:
+        raise params_error(exc) from None
+    except Exception as exc:
+        raise PluginError(
+            f"controller.plugin: {spec!r}: the factory failed ({_one_line(exc)})"
+        ) from None
+    if not isinstance(ctl, PluginController):
+        raise PluginError(
+            f"controller.plugin: {spec!r}: expected the factory to return an object with "
+            f"reset() and step(state, feedback), got {type(ctl).__name__}"
+        )
+    try:
+        ctl.reset()
+    except Exception as exc:
+        raise PluginError(
+            f"controller.plugin: {spec!r}: reset() failed ({_one_line(exc)})"
+        ) from None
+    return ctl
+
+
+class GuardedController:
+    """A plugin behind the containment rules (docs/plugins.md, "Containment").
+
+    Per step, in this order: an exception -> ``raised``; a result that is neither a float nor
+    a ControlOutput counts as ``raised`` too; NaN/inf -> ``non_finite``; both send the last
+    valid command.  A finite angle beyond ``u_max`` -> ``out_of_range``, sent clipped.  A
+    step that took longer than ``budget_s`` of wall time -> ``overrun``: its result is
+    discarded (a real VCU's deadline monitor would not wait for it) and the last valid command
+    is sent.  One step counts once, under the first kind that applies.  ``failed`` is true
+    on every replaced step, so the run's ``solver_failures`` counts them too.
+    """
+
+    def __init__(
+        self, inner: PluginController, *, name: str, u_max: float, budget_s: float | None
+    ) -> None:
+        self.inner = inner
+        self.name = name
+        self.u_max = u_max
+        self.budget_s = budget_s
+        self.counts = dict.fromkeys(FAULT_KINDS, 0)
+        self.first_error: str | None = None
+        self.last_valid = 0.0
+        self.steps = 0
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.counts = dict.fromkeys(FAULT_KINDS, 0)
+        self.first_error = None
+        self.last_valid = 0.0
+        self.steps = 0
+
+    @property
+    def failures(self) -> int:
+        return sum(self.counts.values())
+
+    @property
+    def relaxations(self) -> int:
+        return int(getattr(self.inner, "relaxations", 0) or 0)
+
+    def _fault(self, kind: str, detail: str, solve_s: float) -> ControlOutput:
+        self.counts[kind] += 1
+        if self.first_error is None:
+            self.first_error = f"step {self.steps}: {detail}"[:200]
+        return ControlOutput(
+            delta=self.last_valid, solve_s=solve_s, status=f"guard-{kind}", failed=True, np=0, nc=0
+        )
+
+    def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput:
+        t0 = time.perf_counter()
+        try:
+            res = self.inner.step(state, feedback)
+        except Exception as exc:
+            out = self._fault("raised", _one_line(exc), time.perf_counter() - t0)
+            self.steps += 1
+            return out
+        solve_s = time.perf_counter() - t0
+        out = self._check(res, solve_s)
+        self.steps += 1
+        return out
+
+    def _check(self, res: object, solve_s: float) -> ControlOutput:
+        if isinstance(res, ControlOutput):
+            base = res
+        elif isinstance(res, int | float) and not isinstance(res, bool):
+            base = ControlOutput(
+                delta=float(res), solve_s=solve_s, status="ok", failed=False, np=0, nc=0
+            )
+        else:
+            try:
+                base = ControlOutput(
+                    delta=float(res),  # type: ignore[arg-type]
+                    solve_s=solve_s,
+                    status="ok",
+                    failed=False,
+                    np=0,
+                    nc=0,
+                )
+            except (TypeError, ValueError):
+                return self._fault(
+                    "raised", f"step returned {type(res).__name__}, expected a float", solve_s
+                )
+        delta = base.delta
+        if not isinstance(delta, int | float) or not math.isfinite(float(delta)):
+            return self._fault("non_finite", f"step returned {delta!r}", solve_s)
+        delta = float(delta)
+        if self.budget_s is not None and solve_s > self.budget_s:
+            return self._fault(
+                "overrun",
+                f"step took {solve_s * 1e3:.1f} ms > budget {self.budget_s * 1e3:.1f} ms",
+                solve_s,
+            )
+        status, failed = base.status, base.failed
+        if abs(delta) > self.u_max:
+            self.counts["out_of_range"] += 1
+            if self.first_error is None:
+                self.first_error = f"step {self.steps}: angle {delta!r} rad beyond {self.u_max:.6g}"
+            delta = math.copysign(self.u_max, delta)
+            status, failed = "guard-out_of_range", True
+        self.last_valid = delta
+        return ControlOutput(
+            delta=delta,
+            solve_s=solve_s,
+            status=status,
+            failed=failed,
+            np=base.np,
+            nc=base.nc,
+            delay_bound_steps=base.delay_bound_steps,
+            delay_estimate_s=base.delay_estimate_s,
+        )
+
+    def report(self) -> dict[str, object]:
+        """The ``controller_guard`` block of metrics.json."""
+        return {
+            "plugin": self.name,
+            "steps": self.steps,
+            "faults": dict(self.counts),
+            "replaced": self.failures,
+            "first_error": self.first_error,
+            "budget_ms": None if self.budget_s is None else self.budget_s * 1e3,
+            "safe_output": "last valid command (out of range: clipped to +-u_max)",
+        }
