@@ -136,7 +136,12 @@ def compare(
     scenario: ScenarioArg,
     *,
     controllers: Annotated[
-        str, typer.Option("--controllers", help="Comma list: mpc, ampc, um-ampc, delay-predictor.")
+        str,
+        typer.Option(
+            "--controllers",
+            help="Comma list: mpc, ampc, um-ampc, delay-predictor, stanley, pure-pursuit, "
+            "lqr-preview, plugin:package.module:factory, or an installed entry-point name.",
+        ),
     ] = "mpc,ampc,um-ampc",
     distributions: Annotated[
         str,

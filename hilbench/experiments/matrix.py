@@ -10,6 +10,7 @@ Run indices follow the nesting distribution > peak > seed > controller.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,11 +24,43 @@ __all__ = [
     "CompareMatrix",
     "MatrixRun",
     "cell_name",
+    "controller_overrides",
     "expand_matrix",
     "parse_list",
 ]
 
 CONTROLLERS = ("mpc", "ampc", "um-ampc", "delay-predictor")
+#: Every built-in ``--controllers`` name (the paper's four and the textbook baselines).
+BUILTIN_CONTROLLERS = (*CONTROLLERS, "stanley", "pure-pursuit", "lqr-preview")
+PLUGIN_PREFIX = "plugin:"
+
+
+def controller_overrides(item: str) -> tuple[tuple[str, object], ...]:
+    """The scenario overrides of one ``--controllers`` item.
+
+    A built-in name sets ``controller.kind``; ``plugin:SPEC`` (SPEC: ``package.module:factory``
+    or an entry-point name) and a bare entry-point name of the group ``hilbench.controllers``
+    set ``controller.kind: plugin`` and ``controller.plugin: SPEC``.  The plugin is imported
+    here, so a missing one fails before any run starts.
+    """
+    from hilbench.control.plugin import entry_point_names, load_factory
+
+    if item in BUILTIN_CONTROLLERS:
+        return (("controller.kind", item),)
+    if item.startswith(PLUGIN_PREFIX):
+        spec = item[len(PLUGIN_PREFIX) :]
+    elif ":" not in item and item in entry_point_names():
+        spec = item
+    else:
+        raise ConfigError(
+            f"--controllers: expected items from {', '.join(BUILTIN_CONTROLLERS)}, "
+            f"plugin:package.module:factory or an entry point of hilbench.controllers, got {item!r}"
+        )
+    try:
+        load_factory(spec)
+    except ConfigError as exc:
+        raise ConfigError(f"--controllers: {item!r}: {exc}") from None
+    return (("controller.kind", "plugin"), ("controller.plugin", spec))
 DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh")
 
 
@@ -42,6 +75,13 @@ def parse_list(text: str, *, option: str, choices: Sequence[str] | None = None) 
         for it in items:
             if it not in choices:
                 raise ConfigError(f"{option}: expected items from {', '.join(choices)}, got {it!r}")
+    return items
+
+
+def _controllers(text: str) -> list[str]:
+    items = parse_list(text, option="--controllers")
+    for it in items:
+        controller_overrides(it)
     return items
 
 
@@ -72,7 +112,7 @@ class CompareMatrix:
         if seeds < 1:
             raise ConfigError(f"--seeds: expected an integer >= 1, got {seeds}")
         return cls(
-            controllers=tuple(parse_list(controllers, option="--controllers", choices=CONTROLLERS)),
+            controllers=tuple(_controllers(controllers)),
             distributions=tuple(
                 parse_list(distributions, option="--distributions", choices=DISTRIBUTIONS)
             ),
@@ -123,8 +163,10 @@ class MatrixRun:
 
 
 def cell_name(distribution: str, peak_ts: float | int, controller: str) -> str:
-    """Directory name of a representative run: ``gaussian-p3-um-ampc``."""
-    return f"{distribution}-p{peak_ts:g}-{controller}"
+    """Directory name of a representative run: ``gaussian-p3-um-ampc`` (a plugin's spec with
+    every character but letters, digits, ``.``, ``_`` and ``-`` made ``-``)."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "-", controller)
+    return f"{distribution}-p{peak_ts:g}-{safe}"
 
 
 def expand_matrix(
@@ -151,7 +193,7 @@ def expand_matrix(
                         index=idx,
                         scenario_path=str(scenario_path),
                         overrides=(
-                            ("controller.kind", ctrl),
+                            *controller_overrides(ctrl),
                             ("delay.kind", dist),
                             ("delay.peak_ts", peak),
                             ("seed", seed),

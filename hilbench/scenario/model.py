@@ -201,8 +201,6 @@ class ControllerConfig(_Frozen):
             raise ValueError("nc must not exceed np")
         if self.kind == "plugin" and self.plugin is None:
             raise ValueError("kind 'plugin' needs plugin (package.module:factory or a name)")
-        if self.kind != "plugin" and self.plugin is not None:
-            raise ValueError(f"plugin is only read with kind 'plugin', got kind {self.kind!r}")
         return self
 
 

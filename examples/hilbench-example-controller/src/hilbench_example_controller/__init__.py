@@ -1,0 +1,66 @@
+"""An example hilbench controller plugin: pure pursuit (Coulter 1992).
+
+A plugin is a factory ``factory(ctx) -> controller``.  ``ctx`` (hilbench.control.plugin.
+ControllerContext) carries the validated scenario, the track, the nominal model, Ts, the
+steering limits and ``controller.params``; the controller needs ``reset()`` and
+``step(state, feedback)`` returning the target front-wheel angle (rad) as a float.
+
+This one is the built-in ``pure-pursuit`` written again from scratch against that API only,
+so a test can check that a plugin and a built-in close the loop identically.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["PurePursuit", "PurePursuitParams", "pure_pursuit"]
+
+
+class PurePursuitParams(BaseModel):
+    """``controller.params`` of this plugin (unknown keys are refused)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    lookahead_s: float = Field(0.5, gt=0, le=10)  # look-ahead time, s (x speed = distance)
+    min_lookahead_m: float = Field(4.0, gt=0, le=200)
+
+
+class PurePursuit:
+    """Steer the rear axle on the circle through the path point one look-ahead ahead."""
+
+    def __init__(self, ctx: Any, p: PurePursuitParams) -> None:
+        self.track = ctx.track  # y(x), heading(x), curvature(x) of the reference path
+        self.wheelbase = ctx.model.lf + ctx.model.lr
+        self.lr = ctx.model.lr
+        self.u_max = ctx.u_max_rad  # the scenario's steering limits: send what the MPCs may
+        self.du_max = ctx.du_max_rad_per_s * ctx.ts
+        self.p = p
+        self.last = 0.0
+
+    def reset(self) -> None:
+        self.last = 0.0
+
+    def step(self, state: Any, feedback: Any) -> float:
+        tr, p = self.track, self.p
+        xr = state.x - self.lr * math.cos(state.psi)
+        yr = state.y - self.lr * math.sin(state.psi)
+        ld = max(p.min_lookahead_m, p.lookahead_s * math.hypot(state.vx, state.vy))
+        xt = xr + ld
+        for _ in range(4):  # the path point at distance ld (the path is y(x))
+            dy = float(tr.y(xt)) - yr
+            xt = xr + math.sqrt(max(ld * ld - dy * dy, 0.25 * ld * ld))
+        a = math.atan2(float(tr.y(xt)) - yr, xt - xr) - state.psi
+        alpha = (a + math.pi) % (2.0 * math.pi) - math.pi
+        raw = math.atan2(2.0 * self.wheelbase * math.sin(alpha), ld)
+        step = min(max(raw - self.last, -self.du_max), self.du_max)
+        self.last = min(max(self.last + step, -self.u_max), self.u_max)
+        return self.last
+
+
+def pure_pursuit(ctx: Any) -> PurePursuit:
+    """The factory named by the entry point; a bad ``controller.params`` is a pydantic
+    ValidationError, which hilbench reports as one line naming the field."""
+    return PurePursuit(ctx, PurePursuitParams.model_validate(dict(ctx.params)))
