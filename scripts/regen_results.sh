@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate the shipped comparison results in docs/results/ (docs/results/README.md).
 #
-#   bash scripts/regen_results.sh [paper-matrix] [paper-4ctl] [followable-4ctl]   (default: all)
+#   bash scripts/regen_results.sh [paper-matrix] [paper-4ctl] [followable-4ctl]
+#                                 [paper-baselines] [followable-baselines]          (default: all)
 #
 # Each set is one `hilbench compare` run into a scratch directory; the files docs/results keeps
 # (tables, CSV, JSON where shipped, PNG figures) are copied over, the per-run directories and
@@ -13,6 +14,7 @@ WORKERS="${WORKERS:-$(nproc)}"
 SCRATCH="$(mktemp -d /tmp/hilbench-results.XXXXXX)"
 trap 'rm -rf "$SCRATCH"' EXIT
 ALL4="mpc,ampc,um-ampc,delay-predictor"
+ALL7="$ALL4,stanley,pure-pursuit,lqr-preview"
 
 run_set() {
     local name="$1"
@@ -37,11 +39,15 @@ run_set() {
             cp "$out/results.md" "$out/results.csv" "$out/figures/percent_vs_baseline.png" \
                 "$out/figures/fig13_16_traces.png" "docs/results/$name/"
             ;;
+        paper-baselines | followable-baselines)
+            cp "$out/results.md" "$out/results.csv" "$out/figures/percent_vs_baseline.png" \
+                "docs/results/$name/"
+            ;;
     esac
 }
 
 sets=("$@")
-[ ${#sets[@]} -gt 0 ] || sets=(paper-matrix paper-4ctl followable-4ctl)
+[ ${#sets[@]} -gt 0 ] || sets=(paper-matrix paper-4ctl followable-4ctl paper-baselines followable-baselines)
 for s in "${sets[@]}"; do
     case "$s" in
         paper-matrix) run_set paper-matrix scenarios/paper-dlc-120.yaml ;;
@@ -49,8 +55,15 @@ for s in "${sets[@]}"; do
         followable-4ctl)
             run_set followable-4ctl scenarios/followable-dlc-80.yaml --controllers "$ALL4" --peaks 3
             ;;
+        paper-baselines)
+            run_set paper-baselines scenarios/paper-dlc-120.yaml --controllers "$ALL7" --peaks 3
+            ;;
+        followable-baselines)
+            run_set followable-baselines scenarios/followable-dlc-80.yaml --controllers "$ALL7" --peaks 3
+            ;;
         *)
-            echo "unknown set: $s (expected paper-matrix, paper-4ctl or followable-4ctl)" >&2
+            echo "unknown set: $s (expected paper-matrix, paper-4ctl, followable-4ctl," \
+                "paper-baselines or followable-baselines)" >&2
             exit 2
             ;;
     esac

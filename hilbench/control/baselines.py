@@ -41,14 +41,20 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 
 
+G = 9.81
+
+
 class _Params(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    # cap the angle at the steady-state one of the lateral-acceleration limit (docs/modelling.md)
+    ay_limit: bool = True
 
 
 class _Limited:
     """The common part: the limits, the last command, the step's bookkeeping."""
 
-    def __init__(self, ctx: ControllerContext) -> None:
+    def __init__(self, ctx: ControllerContext, p: _Params) -> None:
         self.name = ctx.name
         self.track = ctx.track
         self.ts = ctx.ts
@@ -57,6 +63,17 @@ class _Limited:
         self.wheelbase = ctx.model.lf + ctx.model.lr
         self.lf, self.lr = ctx.model.lf, ctx.model.lr
         self.last = 0.0
+        self.cap = self.u_max
+        if p.ay_limit:
+            # steady state of the linear single-track model: delta = (L + K_us v^2) a_y / v^2,
+            # K_us = m (lr / Cr_f - lf / Cr_r) / L with the axle stiffnesses (two tyres each)
+            m = ctx.model
+            k_us = m.mass * (m.lr / (2.0 * m.cf) - m.lf / (2.0 * m.cr)) / self.wheelbase
+            scn = ctx.scenario
+            frac = scn.controller.constraints.lateral_accel_soft_g if scn is not None else 0.9
+            vx = max(scn.vx_mps if scn is not None else 20.0, 1.0)
+            ay_max = frac * ctx.mu * G
+            self.cap = min(self.u_max, (self.wheelbase + k_us * vx * vx) * ay_max / (vx * vx))
 
     @property
     def failures(self) -> int:
@@ -67,7 +84,7 @@ class _Limited:
 
     def _send(self, raw: float, t0: float, *, bound: int = 0, tau: float = 0.0) -> ControlOutput:
         step = min(max(raw - self.last, -self.du_max), self.du_max)
-        delta = min(max(self.last + step, -self.u_max), self.u_max)
+        delta = min(max(self.last + step, -self.cap), self.cap)
         self.last = delta
         return ControlOutput(
             delta=delta,
@@ -98,7 +115,7 @@ class StanleyParams(_Params):
 
 class Stanley(_Limited):
     def __init__(self, ctx: ControllerContext, p: StanleyParams) -> None:
-        super().__init__(ctx)
+        super().__init__(ctx, p)
         self.p = p
 
     def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput:
@@ -133,7 +150,7 @@ class PurePursuitParams(_Params):
 
 class PurePursuit(_Limited):
     def __init__(self, ctx: ControllerContext, p: PurePursuitParams) -> None:
-        super().__init__(ctx)
+        super().__init__(ctx, p)
         self.p = p
 
     def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput:
@@ -208,7 +225,7 @@ def _error_model(ctx: ControllerContext, vx: float) -> tuple[FloatArray, FloatAr
 
 class LqrPreview(_Limited):
     def __init__(self, ctx: ControllerContext, p: LqrPreviewParams) -> None:
-        super().__init__(ctx)
+        super().__init__(ctx, p)
         self.p = p
         vx = max(ctx.scenario.vx_mps if ctx.scenario is not None else 20.0, 1.0)
         a, b, e = _error_model(ctx, vx)

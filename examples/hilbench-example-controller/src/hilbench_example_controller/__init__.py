@@ -26,6 +26,7 @@ class PurePursuitParams(BaseModel):
 
     lookahead_s: float = Field(0.5, gt=0, le=10)  # look-ahead time, s (x speed = distance)
     min_lookahead_m: float = Field(4.0, gt=0, le=200)
+    ay_limit: bool = True  # cap the angle at the one of the lateral-acceleration limit
 
 
 class PurePursuit:
@@ -39,6 +40,13 @@ class PurePursuit:
         self.du_max = ctx.du_max_rad_per_s * ctx.ts
         self.p = p
         self.last = 0.0
+        self.cap = self.u_max
+        if p.ay_limit:  # steady-state angle of a_y = 0.9 mu g at the scenario's speed
+            m, scn = ctx.model, ctx.scenario
+            k_us = m.mass * (m.lr / (2.0 * m.cf) - m.lf / (2.0 * m.cr)) / self.wheelbase
+            ay_max = scn.controller.constraints.lateral_accel_soft_g * ctx.mu * 9.81
+            vx = max(scn.vx_mps, 1.0)
+            self.cap = min(self.u_max, (self.wheelbase + k_us * vx * vx) * ay_max / (vx * vx))
 
     def reset(self) -> None:
         self.last = 0.0
@@ -56,7 +64,7 @@ class PurePursuit:
         alpha = (a + math.pi) % (2.0 * math.pi) - math.pi
         raw = math.atan2(2.0 * self.wheelbase * math.sin(alpha), ld)
         step = min(max(raw - self.last, -self.du_max), self.du_max)
-        self.last = min(max(self.last + step, -self.u_max), self.u_max)
+        self.last = min(max(self.last + step, -self.cap), self.cap)
         return self.last
 
 
