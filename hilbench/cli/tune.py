@@ -34,6 +34,18 @@ def _pso(paper: bool, iterations: int | None, particles: int | None, seed: int) 
     )
 
 
+def _param(text: str) -> tuple[str, float, float]:
+    """``NAME=LO:HI`` of ``--param``."""
+    name, eq, box = text.partition("=")
+    lo, colon, hi = box.partition(":")
+    try:
+        if not (eq and colon and name.strip()):
+            raise ValueError
+        return name.strip(), float(lo), float(hi)
+    except ValueError:
+        raise ConfigError(f"--param: expected NAME=LO:HI (e.g. k=0.2:5), got {text!r}") from None
+
+
 @guarded
 def tune(
     scenario: ScenarioArg,
@@ -56,16 +68,29 @@ def tune(
     ] = False,
     controller: Annotated[
         str | None,
-        typer.Option("--controller", help="ampc or um-ampc (default: the scenario's controller)."),
+        typer.Option(
+            "--controller",
+            help="ampc or um-ampc (default: the scenario's controller); with --param any "
+            "--controllers item of compare (stanley, plugin:pkg.mod:factory, ...).",
+        ),
+    ] = None,
+    param: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--param",
+            help="Tune controller.params.NAME within [LO, HI] instead of Eq. 8: NAME=LO:HI "
+            "(repeat for more).",
+        ),
     ] = None,
     seeds: Annotated[int, typer.Option("--seeds", help="Seeds each particle is run on.")] = 2,
     time_mode: Annotated[
-        str,
+        str | None,
         typer.Option(
             "--time",
-            help="f_time: 'np' (mean Np, deterministic) or 'wall' (solver p50, not reproducible).",
+            help="f_time: 'np' (mean Np, deterministic; the default) or 'wall' (solver p50, not "
+            "reproducible); with --param 'none' (the default there) or 'wall'.",
         ),
-    ] = "np",
+    ] = None,
     np_budget: Annotated[
         int, typer.Option("--np-budget", help="'np' mode constraint: max Np of a run (steps).")
     ] = 30,
@@ -88,18 +113,23 @@ def tune(
     from hilbench.scenario import load_scenario
 
     scn = load_scenario(scenario)
-    kind = controller or scn.controller.kind
-    if time_mode not in ("np", "wall"):
-        raise ConfigError(f"--time: expected 'np' or 'wall', got {time_mode!r}")
+    own = f"plugin:{scn.controller.plugin}" if scn.controller.kind == "plugin" else None
+    kind = controller or own or scn.controller.kind
+    params = tuple(_param(p) for p in param or ())
+    if time_mode is None:
+        time_mode = "none" if params else "np"
+    if time_mode not in ("np", "wall", "none"):
+        raise ConfigError(f"--time: expected 'np', 'wall' or 'none', got {time_mode!r}")
     settings = TuneSettings(
         scenario=str(scenario),
         controller=kind,
         seeds=seeds,
         base_seed=scn.seed,
-        time_mode="np" if time_mode == "np" else "wall",
+        time_mode="np" if time_mode == "np" else "wall" if time_mode == "wall" else "none",
         time_weight=time_weight,
         error_weight=error_weight,
         np_budget=np_budget,
+        params=params,
     )
     pso = _pso(paper, iterations, particles, pso_seed)
     out_dir = out if out is not None else Path("runs") / f"{scn.name}-tune"
@@ -138,8 +168,9 @@ def tune(
         f"{pso.particles} particles x {pso.iterations} iterations, {seeds} seeds"
     )
     tuned = out_dir / "tuned.yaml"
+    block = "params" if params else "horizon"
     tuned.write_text(
-        tuned_yaml(res.best, fitness=res.fitness, scenario=str(scenario), note=note),
+        tuned_yaml(res.best, fitness=res.fitness, scenario=str(scenario), note=note, block=block),
         encoding="utf-8",
     )
     doc = {
@@ -158,12 +189,15 @@ def tune(
 
     report = build_tune_report(doc, out_dir, formats=("png", "svg") if svg else ("png",))
     if not quiet:
-        t = Table(title="tuned Eq. 8 coefficients", header_style="bold")
-        t.add_column("coefficient")
+        title = "tuned controller.params" if params else "tuned Eq. 8 coefficients"
+        t = Table(title=title, header_style="bold")
+        t.add_column("parameter" if params else "coefficient")
         t.add_column("start", justify="right")
         t.add_column("tuned", justify="right")
-        for k in COEFFS:
-            t.add_row(k, f"{getattr(scn.controller.horizon, k):.4g}", f"{res.best[k]:.4g}")
+        for k in res.best if params else COEFFS:
+            start = scn.controller.params.get(k) if params else getattr(scn.controller.horizon, k)
+            shown = "-" if start is None else f"{float(start):.4g}"
+            t.add_row(k, shown, f"{res.best[k]:.4g}")
         t.caption = f"fitness {res.fitness:.6g} (start = 1.0)"
         console.print(t)
     console.print(f"tuned: [bold]{tuned}[/]")

@@ -61,6 +61,8 @@ def controller_overrides(item: str) -> tuple[tuple[str, object], ...]:
     except ConfigError as exc:
         raise ConfigError(f"--controllers: {item!r}: {exc}") from None
     return (("controller.kind", "plugin"), ("controller.plugin", spec))
+
+
 DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh")
 
 

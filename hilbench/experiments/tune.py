@@ -1,5 +1,10 @@
 """``hilbench tune``: PSO of the Eq. 8 coefficients with the Eq. 9 fitness.
 
+With ``params`` (``hilbench tune --param NAME=LO:HI``) the search space is instead the
+``controller.params`` of any controller (a plugin's, a baseline's), each within [LO, HI],
+started from the scenario's value (else the middle of the box); f_time is then the solver
+time (``wall``) or left out (``none``, the default there: a plugin has no horizon).
+
 Eq. 9 (P, garbled; read as): minimise  k_t s1 f_time + k_e s2 f_error
 subject to  max f_time <= Ts, where
 
@@ -25,6 +30,7 @@ deterministic function of the coefficients in ``np`` mode.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -81,22 +87,29 @@ class TuneSettings:
     controller: str
     seeds: int = 2
     base_seed: int = 0
-    time_mode: Literal["np", "wall"] = "np"
+    time_mode: Literal["np", "wall", "none"] = "np"
     time_weight: float = 0.5
     error_weight: float = 0.5
     np_budget: int = 30
     penalty: float = 10.0
+    params: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        if self.controller not in ("ampc", "um-ampc"):
+        if not self.params and self.controller not in ("ampc", "um-ampc"):
             raise ConfigError(
                 f"tune: controller {self.controller!r} has a fixed horizon; Eq. 8 needs "
-                "'ampc' or 'um-ampc' (pass --controller)"
+                "'ampc' or 'um-ampc' (pass --controller), or tune its controller.params "
+                "with --param NAME=LO:HI"
             )
+        if self.params and self.time_mode == "np":
+            raise ConfigError("--time: 'np' needs the Eq. 8 horizon; with --param use wall or none")
+        for name, lo, hi in self.params:
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ConfigError(f"--param {name}: expected LO < HI, got {lo:g}:{hi:g}")
         if self.seeds < 1:
             raise ConfigError(f"--seeds: expected an integer >= 1, got {self.seeds}")
-        if self.time_mode not in ("np", "wall"):
-            raise ConfigError(f"--time: expected 'np' or 'wall', got {self.time_mode!r}")
+        if self.time_mode not in ("np", "wall", "none"):
+            raise ConfigError(f"--time: expected 'np', 'wall' or 'none', got {self.time_mode!r}")
         if (
             self.time_weight < 0
             or self.error_weight < 0
@@ -128,11 +141,22 @@ class TuneResult:
 def _fingerprint(settings: TuneSettings, pso: PsoSettings) -> dict[str, object]:
     text = Path(settings.scenario).read_bytes()
     return {
-        "settings": asdict(settings),
+        "settings": json.loads(json.dumps(asdict(settings))),  # as the checkpoint stores it
         "scenario_sha256": hashlib.sha256(text).hexdigest(),
         "pso": pso.as_dict(),
-        "bounds": {k: list(v) for k, v in BOUNDS.items()},
+        "bounds": {k: list(v) for k, v in _bounds(settings).items()},
     }
+
+
+def _bounds(settings: TuneSettings) -> dict[str, tuple[float, float]]:
+    """The search box: Eq. 8's coefficients, or the ``--param`` names."""
+    if settings.params:
+        return {name: (lo, hi) for name, lo, hi in settings.params}
+    return dict(BOUNDS)
+
+
+def _prefix(settings: TuneSettings) -> str:
+    return "controller.params." if settings.params else "controller.horizon."
 
 
 class _Problem:
@@ -140,9 +164,21 @@ class _Problem:
         self.s = settings
         self.executor = executor
         self.run_fn = run_fn
-        base = load_task_scenario(RunTask(0, settings.scenario))
+        from hilbench.experiments.matrix import controller_overrides
+
+        self.names = list(_bounds(settings))
+        self.prefix = _prefix(settings)
+        self.ctrl = controller_overrides(settings.controller)
+        base = load_task_scenario(RunTask(0, settings.scenario, overrides=self.ctrl))
         self.ts_ms = 1000.0 * base.ts_s
-        self.start = [float(getattr(base.controller.horizon, k)) for k in COEFFS]
+        if settings.params:
+            box = _bounds(settings)
+            self.start = [
+                float(base.controller.params.get(k, 0.5 * (box[k][0] + box[k][1])))
+                for k in self.names
+            ]
+        else:
+            self.start = [float(getattr(base.controller.horizon, k)) for k in COEFFS]
         self.ref_time = 1.0
         self.ref_error = 1.0
 
@@ -150,7 +186,7 @@ class _Problem:
         tasks: list[RunTask] = []
         for p in range(points.shape[0]):
             coeffs = tuple(
-                (f"controller.horizon.{k}", float(points[p, j])) for j, k in enumerate(COEFFS)
+                (f"{self.prefix}{k}", float(points[p, j])) for j, k in enumerate(self.names)
             )
             for i in range(self.s.seeds):
                 tasks.append(
@@ -158,7 +194,7 @@ class _Problem:
                         index=len(tasks),
                         scenario_path=self.s.scenario,
                         overrides=(
-                            ("controller.kind", self.s.controller),
+                            *self.ctrl,
                             ("seed", self.s.base_seed + i),
                             *coeffs,
                         ),
@@ -173,7 +209,10 @@ class _Problem:
         for r in recs:
             e = metric_value(r.metrics, "tracking_error_m", "mean")
             errs.append(math.nan if e is None or r.metrics.get("nonfinite_samples") else e)
-            if self.s.time_mode == "np":
+            if self.s.time_mode == "none":
+                times.append(0.0)
+                cons.append(0.0)
+            elif self.s.time_mode == "np":
                 times.append(r.horizon.get("np_mean", math.nan))
                 cons.append(r.horizon.get("np_max", math.nan))
             else:
@@ -190,12 +229,13 @@ class _Problem:
         recs = run_tasks(self.run_fn, tasks, self.executor, on_record=on_record)
         n = self.s.seeds
         limit = float(self.s.np_budget) if self.s.time_mode == "np" else self.ts_ms
+        if self.s.time_mode == "none":
+            limit = 1.0  # no time constraint (the constraint values are 0)
         out: list[Evaluation] = []
         for p in range(points.shape[0]):
             ft, fe, c = self._measure(recs[p * n : (p + 1) * n])
-            fit = (
-                self.s.time_weight * ft / self.ref_time + self.s.error_weight * fe / self.ref_error
-            )
+            time_term = 0.0 if self.s.time_mode == "none" else ft / self.ref_time
+            fit = self.s.time_weight * time_term + self.s.error_weight * fe / self.ref_error
             if not math.isfinite(fit):
                 fit = FAIL_FITNESS
             elif c > limit:
@@ -204,18 +244,21 @@ class _Problem:
         return out
 
 
-def tuned_yaml(best: dict[str, float], *, fitness: float, scenario: str, note: str) -> str:
-    """The ``controller.horizon`` block of the tuned coefficients, as YAML text."""
+def tuned_yaml(
+    best: dict[str, float], *, fitness: float, scenario: str, note: str, block: str = "horizon"
+) -> str:
+    """The ``controller.horizon`` (or ``controller.params``) block of the tuned values, YAML."""
+    what = "Eq. 8 coefficients" if block == "horizon" else "controller.params"
     lines = [
-        "# hilbench tune: Eq. 8 coefficients found by PSO (Eq. 9 fitness).",
+        f"# hilbench tune: {what} found by PSO (Eq. 9 fitness).",
         f"# scenario: {scenario}",
         f"# {note}",
         f"# best fitness: {fitness:.6g} (1.0 = the scenario's own coefficients)",
         "# Copy the block into a scenario, or pass each value as an override.",
         "controller:",
-        "  horizon:",
+        f"  {block}:",
     ]
-    lines += [f"    {k}: {best[k]!r}" for k in COEFFS]
+    lines += [f"    {k}: {v!r}" for k, v in best.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -247,14 +290,17 @@ def run_tune(
         prob.ref_time, prob.ref_error = float(ref["f_time"]), float(ref["f_error"])
     else:
         r = prob.evaluate(np.asarray([prob.start]), on_record)[0]
-        if not (r.f_time > 0 and r.f_error > 0 and math.isfinite(r.f_time + r.f_error)):
+        timed = settings.time_mode != "none"
+        finite = math.isfinite(r.f_time + r.f_error)
+        if not ((r.f_time > 0 or not timed) and r.f_error > 0 and finite):
             raise ConfigError(
                 f"tune: the scenario's own coefficients give f_time {r.f_time}, f_error "
                 f"{r.f_error}; cannot normalise the fitness"
             )
-        prob.ref_time, prob.ref_error = r.f_time, r.f_error
-        lo = [BOUNDS[k][0] for k in COEFFS]
-        hi = [BOUNDS[k][1] for k in COEFFS]
+        prob.ref_time, prob.ref_error = (r.f_time if timed else 1.0), r.f_error
+        box = _bounds(settings)
+        lo = [box[k][0] for k in prob.names]
+        hi = [box[k][1] for k in prob.names]
         state = init_swarm(pso, lo, hi, start=prob.start)
         meta = {"fingerprint": fp, "reference": {"f_time": r.f_time, "f_error": r.f_error}}
         save_checkpoint(checkpoint, state, meta)
@@ -275,7 +321,7 @@ def run_tune(
             "f_time": e.f_time,
             "f_error": e.f_error,
             "constraint": e.constraint,
-            "coeffs": dict(zip(COEFFS, state.x[i].tolist(), strict=True)),
+            "coeffs": dict(zip(prob.names, state.x[i].tolist(), strict=True)),
         }
 
     while state.iteration < pso.iterations:
@@ -283,5 +329,5 @@ def run_tune(
         save_checkpoint(checkpoint, state, meta)
         if on_iteration is not None:
             on_iteration(state)
-    best = dict(zip(COEFFS, state.gbest_x.tolist(), strict=True))
+    best = dict(zip(prob.names, state.gbest_x.tolist(), strict=True))
     return TuneResult(best, state.gbest_f, state.history, reference, state)

@@ -31,7 +31,7 @@ class FaultyParams(BaseModel):
 
 class Faulty:
     def __init__(self, ctx: ControllerContext, p: FaultyParams) -> None:
-        self.inner = Stanley(ctx, StanleyParams())
+        self.inner = Stanley(ctx, StanleyParams.model_validate({}))
         self.p = p
         self.ts = ctx.ts
         self.k = 0
@@ -73,7 +73,7 @@ class _Strict(BaseModel):
 def strict(ctx: ControllerContext) -> Faulty:
     """Validates params itself with pydantic (the error must reach the user as one line)."""
     _Strict.model_validate(dict(ctx.params))
-    return Faulty(ctx, FaultyParams())
+    return Faulty(ctx, FaultyParams.model_validate({}))
 
 
 def not_a_controller(ctx: ControllerContext) -> object:

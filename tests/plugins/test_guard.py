@@ -77,7 +77,8 @@ def test_without_faults_the_guard_changes_nothing(tmp_path: Path) -> None:
 
 def test_budget_null_turns_the_time_check_off(tmp_path: Path) -> None:
     path = write_scenario(tmp_path, params="{mode: slow, every: 25, sleep_ts: 1.5}", duration=2.0)
-    text = path.read_text(encoding="utf-8").replace("  params:", "  guard: {budget_ts: null}\n  params:")
+    text = path.read_text(encoding="utf-8")
+    text = text.replace("  params:", "  guard: {budget_ts: null}\n  params:")
     path.write_text(text, encoding="utf-8")
     m = simulate(load_scenario(path), include_timing=False).metrics
     guard = m["controller_guard"]
