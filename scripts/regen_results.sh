@@ -14,7 +14,9 @@ WORKERS="${WORKERS:-$(nproc)}"
 SCRATCH="$(mktemp -d /tmp/hilbench-results.XXXXXX)"
 trap 'rm -rf "$SCRATCH"' EXIT
 ALL4="mpc,ampc,um-ampc,delay-predictor"
-ALL7="$ALL4,stanley,pure-pursuit,lqr-preview"
+# the baselines beside MPC (the % baseline); AMPC, UM-AMPC and the delay predictor are the
+# *-4ctl sets: the same scenario and seeds, so their MPC rows are identical
+BASE4="mpc,stanley,pure-pursuit,lqr-preview"
 
 run_set() {
     local name="$1"
@@ -56,10 +58,10 @@ for s in "${sets[@]}"; do
             run_set followable-4ctl scenarios/followable-dlc-80.yaml --controllers "$ALL4" --peaks 3
             ;;
         paper-baselines)
-            run_set paper-baselines scenarios/paper-dlc-120.yaml --controllers "$ALL7" --peaks 3
+            run_set paper-baselines scenarios/paper-dlc-120.yaml --controllers "$BASE4" --peaks 3
             ;;
         followable-baselines)
-            run_set followable-baselines scenarios/followable-dlc-80.yaml --controllers "$ALL7" --peaks 3
+            run_set followable-baselines scenarios/followable-dlc-80.yaml --controllers "$BASE4" --peaks 3
             ;;
         *)
             echo "unknown set: $s (expected paper-matrix, paper-4ctl, followable-4ctl," \

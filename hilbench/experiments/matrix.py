@@ -44,6 +44,8 @@ def controller_overrides(item: str) -> tuple[tuple[str, object], ...]:
     here, so a missing one fails before any run starts.
     """
     from hilbench.control.plugin import entry_point_names, load_factory
+    from hilbench.control.registry import BASELINES
+    from hilbench.control.registry import CONTROLLERS as PREDICTIVE
 
     if item in BUILTIN_CONTROLLERS:
         return (("controller.kind", item),)
@@ -56,8 +58,10 @@ def controller_overrides(item: str) -> tuple[tuple[str, object], ...]:
             f"--controllers: expected items from {', '.join(BUILTIN_CONTROLLERS)}, "
             f"plugin:package.module:factory or an entry point of hilbench.controllers, got {item!r}"
         )
+    if spec in PREDICTIVE:
+        raise ConfigError(f"--controllers: {item!r}: a predictive built-in runs as {spec!r}")
     try:
-        load_factory(spec)
+        load_factory(BASELINES.get(spec, spec))
     except ConfigError as exc:
         raise ConfigError(f"--controllers: {item!r}: {exc}") from None
     return (("controller.kind", "plugin"), ("controller.plugin", spec))

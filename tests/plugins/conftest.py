@@ -25,11 +25,11 @@ EXAMPLE = ROOT / "examples" / "hilbench-example-controller"
 SCENARIO = """\
 name: plugin-test
 seed: 4
-speed_kmh: 80.0
+speed_kmh: {speed}
 ts_s: 0.04
 duration_s: {duration}
 track:
-  kind: iso3888-followable
+  kind: {track}
 controller:
   kind: {kind}
 {extra}delay:
@@ -47,15 +47,26 @@ def write_scenario(
     duration: float = 4.0,
     delay: str = "gaussian",
     name: str = "scn.yaml",
+    fast: bool = False,
 ) -> Path:
-    extra = ""
+    """A plugin scenario; ``fast``: 120 km/h on the centreline (the first gate after ~3 s)
+    and no time budget (results independent of the host's load, as executors are compared)."""
+    extra = "  guard: {budget_ts: null}\n" if fast else ""
     if plugin is not None:
         extra += f"  plugin: {plugin!r}\n"
     if params:
         extra += f"  params: {params}\n"
     p = tmp / name
     p.write_text(
-        SCENARIO.format(duration=duration, kind=kind, extra=extra, delay=delay), encoding="utf-8"
+        SCENARIO.format(
+            duration=duration,
+            kind=kind,
+            extra=extra,
+            delay=delay,
+            speed=120.0 if fast else 80.0,
+            track="iso3888-centreline" if fast else "iso3888-followable",
+        ),
+        encoding="utf-8",
     )
     return p
 

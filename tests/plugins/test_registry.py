@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 
 from hilbench.cli.app import app
 from hilbench.control.plugin import PluginError, entry_point_names, load_factory
+from hilbench.control.predictive import PredictiveController
 from hilbench.control.registry import BUILTINS, build_controller
 from hilbench.errors import ConfigError
 from hilbench.scenario import load_scenario
@@ -92,13 +93,13 @@ def test_a_builtin_name_as_plugin_is_the_builtin_behind_the_guard(tmp_path: Path
 
 def test_every_builtin_builds(tmp_path: Path) -> None:
     scn = load_scenario(write_scenario(tmp_path, kind="mpc", plugin=None))
-    vcu = build_vcu(scn)
+    mpc = build_vcu(scn).controller
+    assert isinstance(mpc, PredictiveController)
     for name in BUILTINS:
         cfg = scn.controller.model_copy(update={"kind": name})
-        ctl = build_controller(
-            cfg, track=vcu.controller.track, params=vcu.controller.params, ts=scn.ts_s, mu=0.85  # type: ignore[attr-defined]
-        )
+        ctl = build_controller(cfg, track=mpc.track, params=mpc.params, ts=scn.ts_s, mu=0.85)
         assert ctl.name == name
+        assert callable(ctl.step) and ctl.failures == 0
 
 
 def test_entry_point_is_found_by_name(example_installed: Path, tmp_path: Path) -> None:
