@@ -208,17 +208,26 @@ class GuardedController:
     valid command.  A finite angle beyond ``u_max`` -> ``out_of_range``, sent clipped.  A
     step that took longer than ``budget_s`` of wall time -> ``overrun``: its result is
     discarded (a real VCU's deadline monitor would not wait for it) and the last valid command
-    is sent.  One step counts once, under the first kind that applies.  ``failed`` is true
+    is sent.  ``clock`` ``cpu`` times the step by its thread's CPU time, ``wall`` by the wall
+    clock.  One step counts once, under the first kind that applies.  ``failed`` is true
     on every replaced step, so the run's ``solver_failures`` counts them too.
     """
 
     def __init__(
-        self, inner: PluginController, *, name: str, u_max: float, budget_s: float | None
+        self,
+        inner: PluginController,
+        *,
+        name: str,
+        u_max: float,
+        budget_s: float | None,
+        clock: str = "cpu",
     ) -> None:
         self.inner = inner
         self.name = name
         self.u_max = u_max
         self.budget_s = budget_s
+        self.clock = clock
+        self._timer = time.thread_time if clock == "cpu" else time.perf_counter
         self.counts = dict.fromkeys(FAULT_KINDS, 0)
         self.first_error: str | None = None
         self.last_valid = 0.0
@@ -248,7 +257,7 @@ class GuardedController:
         )
 
     def step(self, state: VehicleState, feedback: DelayFeedback) -> ControlOutput:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), self._timer()
         try:
             res = self.inner.step(state, feedback)
         except Exception as exc:
@@ -256,11 +265,11 @@ class GuardedController:
             self.steps += 1
             return out
         solve_s = time.perf_counter() - t0
-        out = self._check(res, solve_s)
+        out = self._check(res, solve_s, self._timer() - c0)
         self.steps += 1
         return out
 
-    def _check(self, res: object, solve_s: float) -> ControlOutput:
+    def _check(self, res: object, solve_s: float, took_s: float) -> ControlOutput:
         if isinstance(res, ControlOutput):
             base = res
         elif isinstance(res, int | float) and not isinstance(res, bool):
@@ -285,10 +294,11 @@ class GuardedController:
         if not isinstance(delta, int | float) or not math.isfinite(float(delta)):
             return self._fault("non_finite", f"step returned {delta!r}", solve_s)
         delta = float(delta)
-        if self.budget_s is not None and solve_s > self.budget_s:
+        if self.budget_s is not None and took_s > self.budget_s:
             return self._fault(
                 "overrun",
-                f"step took {solve_s * 1e3:.1f} ms > budget {self.budget_s * 1e3:.1f} ms",
+                f"step took {took_s * 1e3:.1f} ms ({self.clock}) > budget "
+                f"{self.budget_s * 1e3:.1f} ms",
                 solve_s,
             )
         status, failed = base.status, base.failed
@@ -319,5 +329,6 @@ class GuardedController:
             "replaced": self.failures,
             "first_error": self.first_error,
             "budget_ms": None if self.budget_s is None else self.budget_s * 1e3,
+            "budget_clock": self.clock,
             "safe_output": "last valid command (out of range: clipped to +-u_max)",
         }

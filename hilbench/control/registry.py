@@ -133,5 +133,9 @@ def build_controller(
     inner = build_plugin(target, ctx)
     budget = cfg.guard.budget_ts
     return GuardedController(
-        inner, name=spec, u_max=ctx.u_max_rad, budget_s=None if budget is None else budget * ts
+        inner,
+        name=spec,
+        u_max=ctx.u_max_rad,
+        budget_s=None if budget is None else budget * ts,
+        clock=cfg.guard.clock,
     )

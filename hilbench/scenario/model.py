@@ -144,13 +144,15 @@ class ControllerGuardConfig(_Frozen):
     """Containment of a plugin controller (docs/plugins.md).
 
     A step that raises, returns NaN/inf or a finite angle beyond ``u_max_deg``, or takes
-    longer than ``budget_ts`` x Ts of wall time is counted by kind; the command sent is the
-    last valid one (raise, NaN/inf, overrun) or the angle clipped to +-u_max (out of range).
-    ``budget_ts: null`` disables the time check (a run is then deterministic whatever the
-    host load).
+    longer than ``budget_ts`` x Ts is counted by kind; the command sent is the last valid one
+    (raise, NaN/inf, overrun) or the angle clipped to +-u_max (out of range).  ``clock``:
+    ``cpu`` measures the step's thread CPU time (a loaded host does not make a step slow),
+    ``wall`` its wall time (what a realtime schedule sees; depends on the host's load).
+    ``budget_ts: null`` disables the time check.
     """
 
     budget_ts: Annotated[float, Field(gt=0, le=100)] | None = 1.0
+    clock: Literal["cpu", "wall"] = "cpu"
 
 
 class ControllerConfig(_Frozen):

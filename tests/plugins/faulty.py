@@ -26,7 +26,8 @@ class FaultyParams(BaseModel):
 
     mode: Literal["raise", "nan", "inf", "range", "slow", "none", "cycle"] = "none"
     every: int = Field(5, ge=1)
-    sleep_ts: float = Field(3.0, gt=0)  # a slow step sleeps this many Ts
+    sleep_ts: float = Field(1.5, gt=0)  # a slow step takes this many Ts
+    burn: bool = True  # slow by computing (CPU time); false: by sleeping (wall time only)
 
 
 class Faulty:
@@ -57,7 +58,12 @@ class Faulty:
             return -math.inf
         if mode == "range":
             return 3.0  # rad: beyond any u_max
-        time.sleep(p.sleep_ts * self.ts)
+        if p.burn:  # CPU time: what the guard's default clock measures
+            t_end = time.thread_time() + p.sleep_ts * self.ts
+            while time.thread_time() < t_end:
+                pass
+        else:
+            time.sleep(p.sleep_ts * self.ts)
         return out
 
 

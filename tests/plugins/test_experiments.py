@@ -140,3 +140,17 @@ def test_tune_a_plugin_parameter(tmp_path: Path) -> None:
     assert res.fitness <= 1.0  # the start (the default k = 1) has fitness 1
     with pytest.raises(ConfigError, match=r"'np' needs the Eq\. 8 horizon"):
         TuneSettings(scenario=str(scn), controller="stanley", params=(("k", 0.1, 2.0),))
+
+
+def test_tune_cli_with_param(tmp_path: Path) -> None:
+    scn = write_scenario(tmp_path, kind="stanley", plugin=None, duration=3.6, fast=True)
+    out = tmp_path / "tune"
+    args = ["tune", str(scn), "--controller", "stanley", "-n", "1", "-p", "2", "--seeds", "1"]
+    res = CliRunner().invoke(
+        app, [*args, "--param", "k=0.2:3", "--workers", "1", "--out", str(out), "--quiet"]
+    )
+    assert res.exit_code == 0, res.output
+    text = (out / "tuned.yaml").read_text(encoding="utf-8")
+    assert "controller:\n  params:\n    k: " in text
+    bad = CliRunner().invoke(app, [*args, "--param", "k=3", "--out", str(out), "--quiet"])
+    assert bad.exit_code == 2 and "--param: expected NAME=LO:HI" in bad.output

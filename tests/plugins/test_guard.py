@@ -75,12 +75,26 @@ def test_without_faults_the_guard_changes_nothing(tmp_path: Path) -> None:
         assert a[key] == b[key]
 
 
-def test_budget_null_turns_the_time_check_off(tmp_path: Path) -> None:
-    path = write_scenario(tmp_path, params="{mode: slow, every: 25, sleep_ts: 1.5}", duration=2.0)
+def _overruns(tmp_path: Path, params: str, guard: str) -> tuple[int, dict[str, object]]:
+    path = write_scenario(tmp_path, params=params, duration=2.0)
     text = path.read_text(encoding="utf-8")
-    text = text.replace("  params:", "  guard: {budget_ts: null}\n  params:")
-    path.write_text(text, encoding="utf-8")
+    path.write_text(text.replace("  params:", f"  guard: {guard}\n  params:"), encoding="utf-8")
     m = simulate(load_scenario(path), include_timing=False).metrics
-    guard = m["controller_guard"]
-    assert isinstance(guard, dict)
-    assert guard["faults"]["overrun"] == 0 and guard["budget_ms"] is None
+    g = m["controller_guard"]
+    assert isinstance(g, dict)
+    return int(g["faults"]["overrun"]), g
+
+
+def test_budget_null_turns_the_time_check_off(tmp_path: Path) -> None:
+    n, g = _overruns(tmp_path, "{mode: slow, every: 10}", "{budget_ts: null}")
+    assert n == 0 and g["budget_ms"] is None
+
+
+def test_the_budget_clock(tmp_path: Path) -> None:
+    # a step that sleeps 1.5 Ts (steps 9, 19, ..., 49 of 50) uses no CPU: only the wall
+    # clock sees it; the CPU clock ignores it, and a loaded host, alike
+    sleepy = "{mode: slow, every: 10, burn: false}"
+    n_wall, g = _overruns(tmp_path, sleepy, "{clock: wall}")
+    assert n_wall >= 5 and g["budget_clock"] == "wall"
+    n_cpu, g = _overruns(tmp_path, sleepy, "{clock: cpu}")
+    assert n_cpu == 0 and g["budget_clock"] == "cpu"
