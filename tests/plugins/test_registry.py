@@ -109,3 +109,12 @@ def test_entry_point_is_found_by_name(example_installed: Path, tmp_path: Path) -
     assert res.exit_code == 0, res.output
     m = json.loads(res.output)
     assert m["controller"] == "plugin:example-pure-pursuit"
+
+
+def test_run_refuses_a_bad_plugin_before_writing(tmp_path: Path) -> None:
+    path = write_scenario(tmp_path, plugin="tests.plugins.faulty:nope")
+    out = tmp_path / "run"
+    res = CliRunner().invoke(app, ["run", str(path), "-i", "virtual", "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    assert "controller.plugin: 'tests.plugins.faulty:nope': module" in res.output
+    assert not out.exists()
