@@ -127,15 +127,21 @@ def test_sweep_over_plugin_params_local_and_dask(tmp_path: Path, dask_client: ob
     assert len(set(errs)) == 3  # the runs differ (else equality would prove nothing)
 
 
-def test_tune_a_plugin_parameter(tmp_path: Path) -> None:
+@pytest.mark.timeout(900)  # two executors, a Dask worker process to start
+def test_tune_a_plugin_parameter_local_and_dask(tmp_path: Path, dask_client: object) -> None:
     scn = write_scenario(tmp_path, kind="stanley", plugin=None, duration=3.6, fast=True)
     settings = TuneSettings(
         scenario=str(scn), controller="plugin:stanley", seeds=1, base_seed=1,
         time_mode="none", params=(("k", 0.05, 4.0),),
     )  # fmt: skip
-    pso = PsoSettings(particles=3, iterations=2, seed=0)
+    pso = PsoSettings(particles=2, iterations=2, seed=0)
     with LocalExecutor(2) as ex:
         res = run_tune(settings, pso, executor=ex, run_fn=run_sim_task, checkpoint=tmp_path / "c")
+    with DaskExecutor(client=dask_client) as ex:
+        on_dask = run_tune(
+            settings, pso, executor=ex, run_fn=run_sim_task, checkpoint=tmp_path / "d"
+        )
+    assert on_dask.best == res.best and on_dask.history == res.history
     assert set(res.best) == {"k"} and 0.05 <= res.best["k"] <= 4.0
     assert res.fitness <= 1.0  # the start (the default k = 1) has fitness 1
     with pytest.raises(ConfigError, match=r"'np' needs the Eq\. 8 horizon"):
