@@ -10,6 +10,7 @@ Run indices follow the nesting distribution > peak > seed > controller.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,11 +26,49 @@ __all__ = [
     "CompareMatrix",
     "MatrixRun",
     "cell_name",
+    "controller_overrides",
     "expand_matrix",
     "parse_list",
 ]
 
 CONTROLLERS = ("mpc", "ampc", "um-ampc", "delay-predictor")
+#: Every built-in ``--controllers`` name (the paper's four and the textbook baselines).
+BUILTIN_CONTROLLERS = (*CONTROLLERS, "stanley", "pure-pursuit", "lqr-preview")
+PLUGIN_PREFIX = "plugin:"
+
+
+def controller_overrides(item: str) -> tuple[tuple[str, object], ...]:
+    """The scenario overrides of one ``--controllers`` item.
+
+    A built-in name sets ``controller.kind``; ``plugin:SPEC`` (SPEC: ``package.module:factory``
+    or an entry-point name) and a bare entry-point name of the group ``hilbench.controllers``
+    set ``controller.kind: plugin`` and ``controller.plugin: SPEC``.  The plugin is imported
+    here, so a missing one fails before any run starts.
+    """
+    from hilbench.control.plugin import entry_point_names, load_factory
+    from hilbench.control.registry import BASELINES
+    from hilbench.control.registry import CONTROLLERS as PREDICTIVE
+
+    if item in BUILTIN_CONTROLLERS:
+        return (("controller.kind", item),)
+    if item.startswith(PLUGIN_PREFIX):
+        spec = item[len(PLUGIN_PREFIX) :]
+    elif ":" not in item and item in entry_point_names():
+        spec = item
+    else:
+        raise ConfigError(
+            f"--controllers: expected items from {', '.join(BUILTIN_CONTROLLERS)}, "
+            f"plugin:package.module:factory or an entry point of hilbench.controllers, got {item!r}"
+        )
+    if spec in PREDICTIVE:
+        raise ConfigError(f"--controllers: {item!r}: a predictive built-in runs as {spec!r}")
+    try:
+        load_factory(BASELINES.get(spec, spec))
+    except ConfigError as exc:
+        raise ConfigError(f"--controllers: {item!r}: {exc}") from None
+    return (("controller.kind", "plugin"), ("controller.plugin", spec))
+
+
 DISTRIBUTIONS = ("gaussian", "uniform", "exponential", "rayleigh", "scenario")
 SCENARIO_DELAY = "scenario"
 """The distribution label that keeps the scenario's own delay (e.g. a recorded trace): one
@@ -47,6 +86,13 @@ def parse_list(text: str, *, option: str, choices: Sequence[str] | None = None) 
         for it in items:
             if it not in choices:
                 raise ConfigError(f"{option}: expected items from {', '.join(choices)}, got {it!r}")
+    return items
+
+
+def _controllers(text: str) -> list[str]:
+    items = parse_list(text, option="--controllers")
+    for it in items:
+        controller_overrides(it)
     return items
 
 
@@ -77,7 +123,7 @@ class CompareMatrix:
         if seeds < 1:
             raise ConfigError(f"--seeds: expected an integer >= 1, got {seeds}")
         m = cls(
-            controllers=tuple(parse_list(controllers, option="--controllers", choices=CONTROLLERS)),
+            controllers=tuple(_controllers(controllers)),
             distributions=tuple(
                 parse_list(distributions, option="--distributions", choices=DISTRIBUTIONS)
             ),
@@ -140,8 +186,10 @@ class MatrixRun:
 
 
 def cell_name(distribution: str, peak_ts: float | int, controller: str) -> str:
-    """Directory name of a representative run: ``gaussian-p3-um-ampc``."""
-    return f"{distribution}-p{peak_ts:g}-{controller}"
+    """Directory name of a representative run: ``gaussian-p3-um-ampc`` (a plugin's spec with
+    every character but letters, digits, ``.``, ``_`` and ``-`` made ``-``)."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "-", controller)
+    return f"{distribution}-p{peak_ts:g}-{safe}"
 
 
 def expand_matrix(
@@ -171,11 +219,11 @@ def expand_matrix(
                         scenario_path=str(scenario_path),
                         overrides=(
                             *base_overrides,
+                            *controller_overrides(ctrl),
                             *(
-                                (("controller.kind", ctrl), ("seed", seed))
+                                (("seed", seed),)
                                 if dist == SCENARIO_DELAY
                                 else (
-                                    ("controller.kind", ctrl),
                                     ("delay.kind", dist),
                                     ("delay.peak_ts", peak),
                                     ("seed", seed),

@@ -7,7 +7,7 @@ schema generated from these classes.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -23,6 +23,7 @@ __all__ = [
     "ClockConfig",
     "ConstraintConfig",
     "ControllerConfig",
+    "ControllerGuardConfig",
     "CorruptConfig",
     "DaqpConfig",
     "DelayConfig",
@@ -365,10 +366,41 @@ def steps_of(seconds: float, ts: float) -> int:
     return min(MAX_STEPS, max(1, math.floor(seconds / ts + 0.5 + 1e-9)))
 
 
-class ControllerConfig(_Frozen):
-    """The controller and its parameters (defaults: G's MPC, REFERENCE.md)."""
+class ControllerGuardConfig(_Frozen):
+    """Containment of a plugin controller (docs/plugins.md).
 
-    kind: Literal["mpc", "ampc", "um-ampc", "delay-predictor"] = "mpc"
+    A step that raises, returns NaN/inf or a finite angle beyond ``u_max_deg``, or takes
+    longer than ``budget_ts`` x Ts is counted by kind; the command sent is the last valid one
+    (raise, NaN/inf, overrun) or the angle clipped to +-u_max (out of range).  ``clock``:
+    ``cpu`` measures the step's thread CPU time (a loaded host does not make a step slow),
+    ``wall`` its wall time (what a realtime schedule sees; depends on the host's load).
+    ``budget_ts: null`` disables the time check.
+    """
+
+    budget_ts: Annotated[float, Field(gt=0, le=100)] | None = 1.0
+    clock: Literal["cpu", "wall"] = "cpu"
+
+
+class ControllerConfig(_Frozen):
+    """The controller and its parameters (defaults: G's MPC, REFERENCE.md).
+
+    ``kind`` picks a built-in (the four predictive controllers of the paper, the textbook
+    baselines ``stanley``, ``pure-pursuit`` and ``lqr-preview``) or ``plugin``: then
+    ``plugin`` names the factory (``package.module:factory``, or the name of an entry point
+    in the group ``hilbench.controllers``) and ``params`` is handed to it (docs/plugins.md).
+    The baselines read their gains from ``params`` too (docs/modelling.md).
+    """
+
+    kind: Literal[
+        "mpc",
+        "ampc",
+        "um-ampc",
+        "delay-predictor",
+        "stanley",
+        "pure-pursuit",
+        "lqr-preview",
+        "plugin",
+    ] = "mpc"
     solver: Literal["daqp", "osqp"] = "daqp"  # daqp: dense active set (exact); osqp: ADMM
     np: Annotated[int, Field(ge=1, le=200)] | None = Field(
         default=None,
@@ -413,6 +445,9 @@ class ControllerConfig(_Frozen):
             "(docs/modelling.md). null: r_du per step as given."
         ),
     )
+    plugin: Annotated[str, Field(min_length=1, max_length=300)] | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    guard: ControllerGuardConfig = ControllerGuardConfig()
 
     @model_validator(mode="after")
     def _nc(self) -> ControllerConfig:
@@ -424,6 +459,8 @@ class ControllerConfig(_Frozen):
             raise ValueError("nc must not exceed np")
         if self.np_s is not None and self.nc_s is not None and self.nc_s > self.np_s:
             raise ValueError("nc_s must not exceed np_s")
+        if self.kind == "plugin" and self.plugin is None:
+            raise ValueError("kind 'plugin' needs plugin (package.module:factory or a name)")
         return self
 
     def horizons(self, ts: float) -> tuple[int, int]:
