@@ -186,8 +186,8 @@ def check_candump_line(line: str) -> str | None:
     else:
         return f"expected a 3-digit (11-bit) or 8-digit (29-bit) hex ID, got {ident!r}"
     if sep == "##":
-        if not body or _HEX.fullmatch(body[0]) is None:
-            return "expected a CAN FD flags digit after '##'"
+        if not body or body[0] not in "01234567":  # BRS 1 | ESI 2 | FDF 4 (linux/can.h)
+            return "expected a CAN FD flags digit 0-7 after '##'"
         data = body[1:]
         what = "CAN FD"
     else:

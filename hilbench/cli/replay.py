@@ -55,8 +55,8 @@ def replay(
     from hilbench.scenario import load_scenario
 
     if not log.exists():
-        raise ConfigError(f"{log}: no such log (expected a candump -L file, e.g. RUN/bus.log)")
-    if not log.is_file():
+        raise ConfigError(f"{log}: no such file (expected a candump -L log, e.g. RUN/bus.log)")
+    if log.is_dir():
         raise ConfigError(f"{log}: expected a candump -L log file, got a directory")
     open_input(log, "candump -L log", LOG_MB).close()
     scn_path = scenario if scenario is not None else log.parent / "scenario.yaml"

@@ -32,7 +32,9 @@ def report(
     from hilbench.limits import read_json_input
 
     if not run_dir.is_dir():
-        raise ConfigError(f"{run_dir}: no such run directory")
+        if run_dir.exists():
+            raise ConfigError(f"{run_dir}: expected a directory (a run's --out), got a file")
+        raise ConfigError(f"{run_dir}: no such run directory (expected a directory: a run's --out)")
     source = "metrics.json"
     try:
         formats = ("png", "svg") if svg else ("png",)

@@ -17,7 +17,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline, make_smoothing_spline
 
 from hilbench.errors import ConfigError, ScenarioError
 from hilbench.track.base import FloatArray, Section
@@ -144,6 +143,10 @@ class WaypointTrack:
             raise ConfigError(f"track.waypoints: {exc}") from None
         arr = np.asarray(points, dtype=np.float64)
         x, y = arr[:, 0], arr[:, 1]
+        # scipy.interpolate on first use: it pulls in scipy.special, which the node
+        # processes otherwise never import (their start-up time, docs/bench.md)
+        from scipy.interpolate import CubicSpline, make_smoothing_spline
+
         if smoothing is None:
             self.spline = CubicSpline(x, y, bc_type="natural")
         else:
