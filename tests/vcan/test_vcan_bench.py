@@ -12,6 +12,7 @@ import can
 import pytest
 
 from hilbench.bus.codec import DEFAULT_DBC
+from hilbench.bus.factory import enlarge_socket_rcvbuf
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
@@ -56,6 +57,11 @@ def test_canplayer_replays_every_frame(paper_run: Recorded) -> None:
     n = len(log.read_text().splitlines())
     got: list[can.Message] = []
     with can.Bus(interface="socketcan", channel="vcan0", fd=True) as bus:
+        # the listener may be descheduled while canplayer plays at 1 ms gaps: a receive buffer
+        # that holds the whole log (forced past rmem_max) means the kernel never drops a frame
+        # for it (default buffer: 163 of 5389 frames lost on a loaded host)
+        granted = enlarge_socket_rcvbuf(bus.socket, 32 << 20)  # type: ignore[attr-defined]
+        assert granted >= 16 << 20, granted
         done = threading.Event()
 
         def listen() -> None:
