@@ -1,0 +1,42 @@
+"""Realtime on real vcan0 in the VM (~12x slower than the host): ``clock.dilation: auto``
+picks a dilation that leaves the bench no overrun, and every miss is attributed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from hilbench.nodes import run_bench
+from hilbench.scenario import load_scenario
+
+from .conftest import PAPER
+
+
+def test_auto_dilation_completes_with_zero_bench_overruns(tmp_path: Path) -> None:
+    said: list[str] = []
+    scn = load_scenario(
+        PAPER,
+        overrides={"clock.mode": "realtime", "clock.dilation": "auto", "duration_s": 1.0},
+    )
+    res = run_bench(
+        scn,
+        out_dir=tmp_path,
+        base_dir=PAPER.parent,
+        interface="socketcan",
+        channel="vcan0",
+        ready_timeout_s=600.0,
+        announce=said.append,
+    )
+    m = res.metrics
+    rt: dict[str, Any] = m["realtime"]  # type: ignore[assignment]
+    assert m["complete"] is True
+    chosen = rt["calibration"]["chosen"]
+    assert any(line.startswith("clock.dilation auto:") for line in said), said
+    resolved = yaml.safe_load((tmp_path / "scenario.yaml").read_text(encoding="utf-8"))
+    assert resolved["clock"]["dilation"] == chosen == rt["dilation"]
+    assert rt["probe"]["ok"] is True, rt["probe"]
+    assert rt["bench_overruns"] == 0, rt
+    assert rt["misses"] == m["deadline_misses"]
+    print(f"VM: dilation auto chose {chosen}; {rt['verdict']}; {rt['calibration']}")
