@@ -8,7 +8,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["FloatArray", "Section", "Track"]
+__all__ = ["FloatArray", "GraphTrack", "Section", "Track"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -47,3 +47,31 @@ class Track(Protocol):
     def curvature(self, x: FloatArray | float) -> FloatArray:
         """Signed path curvature y'' / (1 + y'^2)^1.5, 1/m (positive turning left)."""
         ...
+
+
+class GraphTrack:
+    """A track that is a graph y(x): the subclass gives ``_derivs(x) -> (y, y', y'')`` and
+    gets the reference lookups of :class:`Track` from it, written once."""
+
+    def _derivs(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        raise NotImplementedError
+
+    def y(self, x: FloatArray | float) -> FloatArray:
+        """Reference lateral position y_ref(x), m."""
+        return self._derivs(x)[0]
+
+    def heading(self, x: FloatArray | float) -> FloatArray:
+        """Reference heading atan(dy/dx), rad."""
+        return np.arctan(self._derivs(x)[1])
+
+    def curvature(self, x: FloatArray | float) -> FloatArray:
+        """Signed curvature y'' / (1 + y'^2)^1.5, 1/m."""
+        _, dy, ddy = self._derivs(x)
+        out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        return out
+
+    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup)."""
+        y, dy, ddy = self._derivs(x)
+        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        return y, np.arctan(dy), curv

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from hilbench.errors import ConfigError
-from hilbench.track.base import FloatArray, Section
+from hilbench.track.base import FloatArray, GraphTrack, Section
 
 __all__ = ["TANH_PARAMS", "TanhDoubleLaneChange"]
 
@@ -34,7 +34,7 @@ TANH_PARAMS: dict[str, float] = {
 _SETTLED_X = 120.0  # the second change is within 1e-5 m of its final level from here on
 
 
-class TanhDoubleLaneChange:
+class TanhDoubleLaneChange(GraphTrack):
     """G's tanh double-lane-change path from x_start = -lead_in to x_end = 120 + run_out.
 
     Sections: "lead-in" [x_start, 0), "change-1" [0, 50), "change-2" [50, 100), "run-out"
@@ -76,23 +76,3 @@ class TanhDoubleLaneChange:
             dy += sign * h / 2 * a * sech2
             ddy -= sign * h * a * a * sech2 * th
         return y, dy, ddy
-
-    def y(self, x: FloatArray | float) -> FloatArray:
-        """Reference lateral position y_ref(x), m."""
-        return self._derivs(x)[0]
-
-    def heading(self, x: FloatArray | float) -> FloatArray:
-        """Reference heading atan(dy/dx), rad."""
-        return np.arctan(self._derivs(x)[1])
-
-    def curvature(self, x: FloatArray | float) -> FloatArray:
-        """Signed curvature y'' / (1 + y'^2)^1.5, 1/m."""
-        _, dy, ddy = self._derivs(x)
-        out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
-        return out
-
-    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup)."""
-        y, dy, ddy = self._derivs(x)
-        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
-        return y, np.arctan(dy), curv

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hilbench.errors import ConfigError, ScenarioError
-from hilbench.track.base import FloatArray, Section
+from hilbench.track.base import FloatArray, GraphTrack, Section
 
 __all__ = [
     "MAX_HEADING_DEG",
@@ -127,7 +127,7 @@ def read_waypoints(path: Path) -> list[list[float]]:
     return rows
 
 
-class WaypointTrack:
+class WaypointTrack(GraphTrack):
     """A C2 path y(x) through (or near) waypoints; straight extensions outside them."""
 
     def __init__(
@@ -172,23 +172,3 @@ class WaypointTrack:
             y = np.where(out, y + dy * (xs - xc), y)
             ddy = np.where(out, 0.0, ddy)
         return y, dy, ddy
-
-    def y(self, x: FloatArray | float) -> FloatArray:
-        """Reference lateral position y_ref(x), m."""
-        return self._derivs(x)[0]
-
-    def heading(self, x: FloatArray | float) -> FloatArray:
-        """Reference heading atan(dy/dx), rad."""
-        return np.arctan(self._derivs(x)[1])
-
-    def curvature(self, x: FloatArray | float) -> FloatArray:
-        """Signed curvature y'' / (1 + y'^2)^1.5, 1/m."""
-        _, dy, ddy = self._derivs(x)
-        out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
-        return out
-
-    def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup)."""
-        y, dy, ddy = self._derivs(x)
-        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
-        return y, np.arctan(dy), curv
