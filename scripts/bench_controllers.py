@@ -45,8 +45,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hilbench import kernels
 from hilbench.control import predictive as predictive_module
 from hilbench.control import qp as qp_module
+from hilbench.control import step_kernel
 from hilbench.control.base import ControlOutput
 from hilbench.control.horizon import adaptive_horizon
 from hilbench.control.model import continuous_jacobian, discretise
@@ -154,6 +156,29 @@ def count_iterations(sink: list[int]) -> Iterator[None]:
             cls.solve = original  # type: ignore[method-assign]
 
 
+@contextmanager
+def timed_qp(sink: list[int]) -> Iterator[None]:
+    """Add the thread CPU time of every QP solve (both backends' ``solve``: DAQP's or OSQP's
+    own call plus the few lines around it) to ``sink[0]``."""
+    clock = time.thread_time_ns
+
+    def timing(original: Callable[..., QpResult]) -> Callable[..., QpResult]:
+        def solve(self: Any, *args: Any, **kwargs: Any) -> QpResult:
+            t0 = clock()
+            try:
+                return original(self, *args, **kwargs)
+            finally:
+                sink[0] += clock() - t0
+
+        return solve
+
+    with (
+        _patched(DenseQp, "solve", timing(DenseQp.solve)),
+        _patched(qp_module.DaqpQp, "solve", timing(qp_module.DaqpQp.solve)),
+    ):
+        yield
+
+
 def record(scn: Scenario) -> Recording:
     """Run the scenario's closed loop (the order of ``hilbench.sim.runner.simulate``)."""
     bench = build_bench(scn)
@@ -204,6 +229,7 @@ class Timings:
 
     wall: list[npt.NDArray[np.int64]] = field(default_factory=list)
     cpu: list[npt.NDArray[np.int64]] = field(default_factory=list)
+    qp_cpu: list[npt.NDArray[np.int64]] = field(default_factory=list)  # the QP solve's share
     replay_max_diff_rad: float = 0.0
     failures: int = 0  # fallback steps of the worst replay
 
@@ -218,26 +244,32 @@ def replay(scn: Scenario, rec: Recording, reps: int) -> Timings:
     out = Timings()
     recorded = np.asarray(rec.deltas)
     n = len(rec.inputs)
+    qp_ns = [0]  # thread CPU of the QP solves of the current step (the solver's own call)
     for _ in range(reps):
         ctrl = fresh_controller(scn)
         wall = np.empty(n, dtype=np.int64)
         cpu = np.empty(n, dtype=np.int64)
+        qp = np.empty(n, dtype=np.int64)
         deltas = np.empty(n)
         failed = 0
         gc.collect()
         wclock, cclock = time.perf_counter_ns, time.thread_time_ns
-        for i, (state, fb) in enumerate(rec.inputs):
-            w0 = wclock()
-            c0 = cclock()
-            res = ctrl.step(state, fb)
-            c1 = cclock()
-            wall[i] = wclock() - w0
-            cpu[i] = c1 - c0
-            deltas[i] = res.delta
-            failed += res.failed
+        with timed_qp(qp_ns):
+            for i, (state, fb) in enumerate(rec.inputs):
+                qp_ns[0] = 0
+                w0 = wclock()
+                c0 = cclock()
+                res = ctrl.step(state, fb)
+                c1 = cclock()
+                wall[i] = wclock() - w0
+                cpu[i] = c1 - c0
+                qp[i] = qp_ns[0]
+                deltas[i] = res.delta
+                failed += res.failed
         out.failures = max(out.failures, failed)
         out.wall.append(wall)
         out.cpu.append(cpu)
+        out.qp_cpu.append(qp)
         if n:
             diff = float(np.max(np.abs(deltas - recorded)))
             out.replay_max_diff_rad = max(out.replay_max_diff_rad, diff)
@@ -309,7 +341,13 @@ def run_config(cfg: BenchConfig) -> dict[str, Any]:
     load0 = os.getloadavg()[0]
     rec = record(scn)
     tm = replay(scn, rec, cfg.reps)
-    wall, cpu = summarise(tm.wall), summarise(tm.cpu)
+    wall, cpu, qp_cpu = summarise(tm.wall), summarise(tm.cpu), summarise(tm.qp_cpu)
+    # the step against its own QP solve, step by step on the same replays (CPU time)
+    ratio = float(
+        np.median(
+            [np.median(c) / max(np.median(q), 1) for c, q in zip(tm.cpu, tm.qp_cpu, strict=True)]
+        )
+    )
     target = TARGETS_MS.get((cfg.controller, cfg.np))
 
     def verdict(p99: float) -> str:
@@ -327,6 +365,10 @@ def run_config(cfg: BenchConfig) -> dict[str, Any]:
         "delay_bound_max": int(np.max(rec.bounds)) if rec.bounds else 0,
         **wall,
         "cpu": cpu,
+        "qp_cpu": qp_cpu,
+        "step_over_qp_p50": ratio,
+        "cpu_p99_over_p50": cpu["p99_ms"] / cpu["p50_ms"] if cpu["p50_ms"] else math.nan,
+        "kernels": kernels.kind(),
         "iter_p50": _pct(rec.iterations, 50),
         "iter_p99": _pct(rec.iterations, 99),
         "iter_max": int(np.max(rec.iterations)) if rec.iterations else 0,
@@ -366,8 +408,9 @@ BUCKETS = (
     "delay estimator",
     "track lookups (curvature, references)",
     "horizon (Eq. 8)",
-    "linearise + ZOH (Eq. 1-2)",
+    "linearise + ZOH (Eq. 1-2; compiled: and the input models)",
     "input models (Gamma_i, Eq. 13-14)",
+    "QP build, compiled (prediction, cost, rows, scaling)",
     "prediction (Eq. 10-12)",
     "constraint rows (Eq. 18)",
     "OSQP update (data + KKT refactorisation)",
@@ -407,7 +450,7 @@ class _TimedTrack:
 
     def __getattr__(self, name: str) -> Any:
         attr = getattr(self._track, name)
-        if name in ("y", "heading", "curvature"):
+        if name in ("y", "heading", "curvature", "reference"):
             return self._timers.wrap("track lookups (curvature, references)", attr)
         return attr
 
@@ -443,7 +486,8 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
         "constraint rows (Eq. 18)", ctrl._constraints
     )
     pm = predictive_module
-    lin = "linearise + ZOH (Eq. 1-2)"
+    sk = step_kernel
+    lin = BUCKETS[3]
     osqp_update, osqp_solve = osqp.OSQP.update, osqp.OSQP.solve
     qp_solve = DenseQp.solve
     daqp_solve = qp_module.DaqpQp.solve
@@ -452,11 +496,13 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
         _patched(pm, "adaptive_horizon", timers.wrap("horizon (Eq. 8)", adaptive_horizon)),
         _patched(pm, "continuous_jacobian", timers.wrap(lin, continuous_jacobian)),
         _patched(pm, "discretise", timers.wrap(lin, discretise)),
+        _patched(sk, "prepare", timers.wrap(lin, sk.prepare)),
+        _patched(sk, "build_qp_copy", timers.wrap(BUCKETS[5], sk.build_qp_copy)),
         _patched(pm, "predict_stacked", timers.wrap("prediction (Eq. 10-12)", predict_stacked)),
-        _patched(osqp.OSQP, "update", timers.wrap(BUCKETS[7], osqp_update)),
-        _patched(osqp.OSQP, "solve", timers.wrap(BUCKETS[8], osqp_solve)),
-        _patched(DenseQp, "solve", timers.wrap(BUCKETS[9], qp_solve)),
-        _patched(qp_module.DaqpQp, "solve", timers.wrap(BUCKETS[10], daqp_solve)),
+        _patched(osqp.OSQP, "update", timers.wrap(BUCKETS[8], osqp_update)),
+        _patched(osqp.OSQP, "solve", timers.wrap(BUCKETS[9], osqp_solve)),
+        _patched(DenseQp, "solve", timers.wrap(BUCKETS[10], qp_solve)),
+        _patched(qp_module.DaqpQp, "solve", timers.wrap(BUCKETS[11], daqp_solve)),
     ):
         for state, fb in rec.inputs:
             t0 = time.thread_time()
@@ -465,8 +511,8 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
     t = timers.total
     # DenseQp.solve contains the two OSQP calls; curvature lookups sit inside the horizon
     # bucket's caller (step), not inside adaptive_horizon, so no other nesting
-    t[BUCKETS[9]] -= t[BUCKETS[7]] + t[BUCKETS[8]]
-    t[BUCKETS[11]] = total - sum(v for k, v in t.items() if k != BUCKETS[11])
+    t[BUCKETS[10]] -= t[BUCKETS[8]] + t[BUCKETS[9]]
+    t[BUCKETS[12]] = total - sum(v for k, v in t.items() if k != BUCKETS[12])
     n = max(1, len(rec.inputs))
     iters = max(1, sum(rec.iterations))
     prof = cProfile.Profile()
@@ -482,7 +528,7 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
         "mean_step_ms": 1e3 * total / n,
         "buckets_ms_per_step": {k: 1e3 * v / n for k, v in t.items()},
         "share": {k: v / total if total > 0 else 0.0 for k, v in t.items()},
-        "osqp_us_per_iteration": 1e6 * t[BUCKETS[8]] / iters,
+        "osqp_us_per_iteration": 1e6 * t[BUCKETS[9]] / iters,
         "cprofile_top": buf.getvalue(),
     }
 
@@ -495,7 +541,8 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     head = (
         f"{'scenario':<17} {'ctrl':<7} {'Np':>2} {'Nc':>2} {'steps':>5} {'D':>1} "
         f"{'p50':>7} {'p99':>7} {'max':>7} {'cpu p50':>7} {'cpu p99':>7} "
-        f"{'it p50':>6} {'it p99':>6} {'fail':>4} {'RSS MB':>6}  target p99: wall/cpu"
+        f"{'it p50':>6} {'it p99':>6} {'fail':>4} {'RSS MB':>6} {'qp p50':>6} "
+        f"{'st/qp':>5} {'99/50':>5}  target p99: wall/cpu"
     )
     lines = [
         "ms per PredictiveController.step (medians over replays); D: max delay bound, "
@@ -513,8 +560,14 @@ def format_table(rows: list[dict[str, Any]]) -> str:
             f"{r['steps']:>5} {r['delay_bound_max']:>1} {r['p50_ms']:>7.3f} {r['p99_ms']:>7.3f} "
             f"{r['max_ms']:>7.2f} {c['p50_ms']:>7.3f} {c['p99_ms']:>7.3f} "
             f"{r['iter_p50']:>6.0f} {r['iter_p99']:>6.0f} {r['failures']:>4} "
-            f"{r['peak_rss_mb']:>6.1f}  {tgt}"
+            f"{r['peak_rss_mb']:>6.1f} {r['qp_cpu']['p50_ms']:>6.3f} "
+            f"{r['step_over_qp_p50']:>5.2f} {r['cpu_p99_over_p50']:>5.2f}  {tgt}"
         )
+    lines.append(
+        "qp p50: CPU ms of the QP solve call alone; st/qp: step CPU p50 / QP CPU p50 "
+        "(target <= 3); 99/50: step CPU p99 / p50 (target <= 2); kernels: "
+        + ", ".join(sorted({str(r.get("kernels", "?")) for r in rows}))
+    )
     return "\n".join(lines)
 
 

@@ -27,6 +27,8 @@ from typing import Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from hilbench import kernels
+from hilbench.control import step_kernel
 from hilbench.control.base import ControlOutput
 from hilbench.control.delay_estimator import DelayEstimator
 from hilbench.control.horizon import adaptive_horizon, horizon_bounds
@@ -104,6 +106,7 @@ class _Shape:
     lo: FloatArray  # constant entries of the lower bounds (read-only)
     hi: FloatArray  # constant entries of the upper bounds (read-only)
     bounds: FloatArray  # (L, 1) limit of each limit row block
+    bounds_flat: FloatArray  # (L,) the same, flat (the compiled step's layout)
     neg_bounds: FloatArray  # (L, 1) its negation
     rows_x: IntArray  # (K,) rows of xs at the constraint points (j = pts + 1)
     rows_u: IntArray  # (K,) rows of us: the input applied after x(j)
@@ -149,6 +152,17 @@ class PredictiveController:
         self._step_counts: dict[int, FloatArray] = {}
         self._failures = 0
         self._relaxations = 0
+        # the compiled step (hilbench.kernels); tests switch an instance to the reference
+        self.use_kernel = kernels.enabled()
+        self._mp = np.array([params.mass, params.iz, params.lf, params.lr, params.cf, params.cr])
+        self._kind_code = {"none": 0, "fixed": 1, "uncertain": 2}[strategy.delay_model]
+        # step_kernel.build_qp's scalars; vx and the last command are set each step
+        self._scal = np.array(
+            [
+                *(cfg.q_yaw, cfg.q_y, cfg.r_du_at(ts), cfg.rho, cfg.hard_penalty),
+                *(0.0, params.lf, params.lr, self.u_max, 0.0),
+            ]
+        )
         self.reset()
 
     # -- bookkeeping -------------------------------------------------------------------------
@@ -241,6 +255,7 @@ class PredictiveController:
             lo=lo,
             hi=hi,
             bounds=bounds,
+            bounds_flat=np.ascontiguousarray(bounds[:, 0]),
             neg_bounds=-bounds,
             rows_x=np.asarray(pts + 1, dtype=np.intp),
             ix_cost=stacked_index(np_, nc, models, tuple(range(1, np_ + 1)), (IDX_PSI, IDX_Y), 1),
@@ -314,11 +329,30 @@ class PredictiveController:
         x = np.array([state.vy, state.vx, state.psi, state.r, state.y, state.x])
         past = self._past
         last = float(past[0])
-        a, b, c = continuous_jacobian(self.params, x, last)
-        model = discretise(a, b, c, self.ts)
-        nominal, gammas, weights = self._input_models(model, bound)
+        model: DiscreteModel | None = None
+        if self.use_kernel:  # the model work in one compiled call (step_kernel.prepare)
+            kind = self._kind_code
+            ad, cd, gammas, weights = step_kernel.prepare(
+                self._mp,
+                x,
+                last,
+                self.ts,
+                kind,
+                est.median_age() if kind == 1 else 0,
+                est._counts,
+                est.observed,
+                self.cfg.delay_estimator.floor_steps,
+                bound,
+                self.cfg.taylor_order,
+                strategy.hard_constraints,
+            )
+        else:
+            a, b, c = continuous_jacobian(self.params, x, last)
+            model = discretise(a, b, c, self.ts)
+            _, gammas, weights = self._input_models(model, bound)
+            ad, cd = model.ad, model.cd
         delta, status, failed = self._solve(
-            model, gammas, weights, x, np_, nc, state, vg, refs, reference
+            ad, cd, model, gammas, weights, x, np_, nc, state, vg, refs, reference
         )
         past[1:] = past[:-1].copy()
         past[0] = delta
@@ -329,7 +363,7 @@ class PredictiveController:
             failed=failed,
             np=np_,
             nc=nc,
-            delay_bound_steps=nominal.depth,
+            delay_bound_steps=int(weights.shape[1]) - 1,
             delay_estimate_s=tau_s,
         )
 
@@ -390,7 +424,9 @@ class PredictiveController:
 
     def _solve(
         self,
-        model: DiscreteModel,
+        ad: FloatArray,
+        cd: FloatArray,
+        model: DiscreteModel | None,
         gammas: FloatArray,
         weights: FloatArray,
         x: FloatArray,
@@ -401,22 +437,78 @@ class PredictiveController:
         refs: _Refs | None,
         reference: _Reference | None,
     ) -> tuple[float, str, bool]:
-        past = self._past
-        last = float(past[0])
-        cfg = self.cfg
+        last = float(self._past[0])
         sh = self._shape(np_, nc, weights.shape[0])
-        sp = predict_stacked(model, gammas, weights, x, past, np_, nc)
         vx = max(state.vx, 1.0)
         # references at the predicted longitudinal positions (Eq. 10's Y_ref)
         if refs is not None:  # evaluated with the horizon (step)
-            yref = np.column_stack([refs.heading[:np_], refs.y[:np_]])
+            heading_r, y_r = refs.heading[:np_], refs.y[:np_]
         else:
             xr = state.x + vg * self.ts * sh.steps
             if reference is not None:
                 y_r, heading_r, _ = reference(xr)
-                yref = np.column_stack([heading_r, y_r])
             else:
-                yref = np.column_stack([self.track.heading(xr), self.track.y(xr)])
+                heading_r, y_r = self.track.heading(xr), self.track.y(xr)
+        if model is None:
+            scal = self._scal.copy()
+            scal[5], scal[9] = vx, last
+            p, q, rows_a, lo, hi, sc = step_kernel.build_qp_copy(
+                ad,
+                cd,
+                gammas,
+                weights,
+                x,
+                self._past,
+                np_,
+                nc,
+                np.ascontiguousarray(heading_r, dtype=np.float64),
+                np.ascontiguousarray(y_r, dtype=np.float64),
+                scal,
+                sh.rows_x,
+                sh.rows_u,
+                sh.bounds_flat,
+                sh.a,
+                sh.lo,
+                sh.hi,
+            )
+        else:
+            p, q, rows_a, lo, hi, sc = self._build_reference(
+                model, gammas, weights, x, np_, nc, sh, heading_r, y_r, vx, last
+            )
+        res = self._qp(np_, nc, sh.n_soft, sh.n_hard).solve(p, q, rows_a, lo, hi)
+        if res.ok and res.x is not None:
+            z = res.x * sc
+            self._plan = z[:nc].copy()
+            if sh.n_hard and z[nc + 1] > 1e-6:
+                self._relaxations += 1  # the state limits could not all be met
+            return self._clip(last + float(z[0])), res.status, False
+        self._failures += 1
+        if self._plan is not None and self._plan.size > 1:
+            self._plan = np.append(self._plan[1:], 0.0)
+            delta = last + float(self._plan[0])
+        else:
+            self._plan = None
+            delta = last
+        return self._clip(delta if math.isfinite(delta) else 0.0), res.status, True
+
+    def _build_reference(
+        self,
+        model: DiscreteModel,
+        gammas: FloatArray,
+        weights: FloatArray,
+        x: FloatArray,
+        np_: int,
+        nc: int,
+        sh: _Shape,
+        heading_r: FloatArray,
+        y_r: FloatArray,
+        vx: float,
+        last: float,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The scaled QP of Eq. 17-18 with numpy (the readable reference)."""
+        cfg = self.cfg
+        sp = predict_stacked(model, gammas, weights, x, self._past, np_, nc)
+        yref = np.column_stack([heading_r, y_r])
         cost = sp.take(sh.ix_cost)  # (Np, 2, 1+Nc): psi, Y of model 0 at j = 1..Np
         out0 = cost[:, :, 0]  # (Np, 2) its constant part (a view)
         theta = cost[:, :, 1:].reshape(2 * np_, nc)  # a C-ordered copy
@@ -441,21 +533,7 @@ class PredictiveController:
         rows_a *= rown[:, None]
         lo *= rown
         hi *= rown
-        res = self._qp(np_, nc, sh.n_soft, sh.n_hard).solve(p, q, rows_a, lo, hi)
-        if res.ok and res.x is not None:
-            z = res.x * sc
-            self._plan = z[:nc].copy()
-            if sh.n_hard and z[nc + 1] > 1e-6:
-                self._relaxations += 1  # the state limits could not all be met
-            return self._clip(last + float(z[0])), res.status, False
-        self._failures += 1
-        if self._plan is not None and self._plan.size > 1:
-            self._plan = np.append(self._plan[1:], 0.0)
-            delta = last + float(self._plan[0])
-        else:
-            self._plan = None
-            delta = last
-        return self._clip(delta if math.isfinite(delta) else 0.0), res.status, True
+        return p, q, rows_a, lo, hi, sc
 
     def _clip(self, delta: float) -> float:
         return min(max(delta, -self.u_max), self.u_max)

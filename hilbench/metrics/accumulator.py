@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
+from hilbench import kernels
 from hilbench.errors import ConfigError
 from hilbench.metrics.sketch import QuantileSketch
 from hilbench.metrics.stats import RunningStats
@@ -184,6 +185,7 @@ class MetricsAccumulator:
             "seed": seed,
             "track": self.track.name,
             "ts_s": self.ts,
+            "kernels": kernels.kind(),  # compiled or pure Python (hilbench.kernels)
             "samples": self._samples,
             "nonfinite_samples": self._nonfinite,
             "tracking_error_m": o.tracking.summary(),

@@ -23,7 +23,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
+from hilbench import kernels
 from hilbench.errors import ConfigError, SolverError
+from hilbench.track import ramp_kernel
 from hilbench.track.base import FloatArray, Section
 
 __all__ = [
@@ -165,10 +167,22 @@ class Iso3888Centreline:
         self._ramp_cache = (self._ramps, arrays)
         return arrays
 
+    def _ramp_table(self) -> FloatArray:
+        """``_ramps`` as an (n, 4) array (cached like ``_ramp_arrays``)."""
+        cached: tuple[object, FloatArray] | None = getattr(self, "_ramp_table_cache", None)
+        if cached is not None and cached[0] is self._ramps:
+            return cached[1]
+        table = np.array(self._ramps, dtype=np.float64)
+        self._ramp_table_cache = (self._ramps, table)
+        return table
+
     def _derivs(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """y, y', y'' at ``x``: both transitions as one (2, n) evaluation of the smoothstep
         (the controller calls this every step on its horizon's points)."""
         xs = _as_array(x)
+        if kernels.enabled():
+            y, dy, ddy = ramp_kernel.ramp_derivs(xs.reshape(-1), self._ramp_table())
+            return y.reshape(xs.shape), dy.reshape(xs.shape), ddy.reshape(xs.shape)
         xa, inv_len, w = self._ramp_arrays()
         s = np.clip((xs.reshape(1, -1) - xa) * inv_len, 0.0, 1.0)  # (2, n)
         s2 = s * s
@@ -198,8 +212,12 @@ class Iso3888Centreline:
 
         Element for element the same numbers as :meth:`y`, :meth:`heading`, :meth:`curvature`.
         """
+        if kernels.enabled():
+            xs = _as_array(x)
+            y, heading, curv = ramp_kernel.ramp_reference(xs.reshape(-1), self._ramp_table())
+            return y.reshape(xs.shape), heading.reshape(xs.shape), curv.reshape(xs.shape)
         y, dy, ddy = self._derivs(x)
-        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        curv = ddy / (1.0 + dy * dy) ** 1.5
         return y, np.arctan(dy), curv
 
 

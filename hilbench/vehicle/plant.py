@@ -24,7 +24,11 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Literal
 
+import numpy as np
+
+from hilbench import kernels
 from hilbench.errors import ConfigError
+from hilbench.vehicle import plant_kernel
 from hilbench.vehicle.params import VehicleParams
 from hilbench.vehicle.state import VehicleState
 from hilbench.vehicle.steering import SteerByWire, ramp
@@ -283,6 +287,13 @@ class VehiclePlant:
         self._fx_max = params.mu * params.fz_rear_axle
         self._lt_gain = m * params.cg_height / params.track_width
         self._stepper = None if ideal_steering else _make_stepper(self, tyre, load_transfer)
+        # the compiled twin of the stepper (hilbench.kernels: bit-identical states)
+        self._kernel_c = (
+            plant_kernel.constants(self, tyre, load_transfer)
+            if kernels.enabled() and not ideal_steering
+            else None
+        )
+        self._kernel_s = np.empty(11)
         self.reset(x=0.0)
 
     def reset(self, *, x: float, y: float = 0.0, psi: float = 0.0, t: float = 0.0) -> None:
@@ -384,7 +395,14 @@ class VehiclePlant:
         sbw = self.sbw
         s = [self._x, self._y, self._psi, self._vx, self._vy, self._r]
         s += [sbw.theta, sbw.omega, sbw.integral, self._ei, self._dfz]
-        s, sbw.ref = self._stepper(s, sbw.ref, target_pinion, steps)
+        if self._kernel_c is not None:
+            ks = self._kernel_s
+            ks[:] = s
+            ref = plant_kernel.rk4_steps(ks, sbw.ref, target_pinion, steps, self._kernel_c)
+            sbw.ref = float(ref)
+            s = ks.tolist()
+        else:
+            s, sbw.ref = self._stepper(s, sbw.ref, target_pinion, steps)
         self._x, self._y, self._psi, self._vx, self._vy, self._r = s[:6]
         sbw.theta, sbw.omega, sbw.integral = s[6], s[7], s[8]
         self._ei, self._dfz = s[9], s[10]

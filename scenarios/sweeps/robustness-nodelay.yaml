@@ -1,4 +1,5 @@
-# The delay-free half of the robustness study (deterministic: one seed a cell).
+# The delay-free half of the robustness study (deterministic: one seed a cell), every built-in
+# controller (the four predictive ones and the three textbook baselines).
 # Robustness study (docs/results/robustness.md): MPC, AMPC, UM-AMPC and the delay predictor
 # with their DEFAULT horizons (seconds: Np 0.8 s, Nc 0.2 s; Eq. 8 time-scaled, preview
 # 0.8-1.6 s) on the followable ISO 3888-2 path generated for each cell's speed and friction,
@@ -21,5 +22,5 @@ zip:
   vehicle.mu:       [0.85, 0.85, 0.85, 0.85, 0.85, 0.3, 0.6, 1.0, 0.85, 0.85, 0.3]
   vehicle.mass_kg:  [1416.0, 1416.0, 1416.0, 1416.0, 1416.0, 1416.0, 1416.0, 1416.0, 849.6, 1982.4, 1416.0]
 grid:
-  controller.kind: [mpc, ampc, um-ampc, delay-predictor]
+  controller.kind: [mpc, ampc, um-ampc, delay-predictor, stanley, pure-pursuit, lqr-preview]
 replicates: 1

@@ -64,7 +64,10 @@ def test_um_ampc_row_and_profile(bc: ModuleType, solver: str, bucket: str) -> No
     buckets = prof["buckets_ms_per_step"]
     assert set(buckets) == set(bc.BUCKETS)
     assert buckets[bucket] > 0.0
-    assert buckets["prediction (Eq. 10-12)"] > 0.0
+    compiled = row["kernels"] != "python"  # hilbench.kernels: the compiled QP build
+    assert buckets[bc.BUCKETS[5] if compiled else "prediction (Eq. 10-12)"] > 0.0
+    assert 0.0 < row["qp_cpu"]["p50_ms"] < row["cpu"]["p50_ms"]
+    assert row["step_over_qp_p50"] > 1.0
     assert abs(sum(prof["share"].values()) - 1.0) < 1e-9
     assert "tottime" in prof["cprofile_top"]
 
