@@ -43,21 +43,36 @@ def _mean(r: dict[str, str]) -> float:
 
 
 def nodelay(rows: list[dict[str, str]]) -> list[str]:
+    """One column per controller in the file (the predictive ones first, then any other, e.g.
+    the textbook baselines); a value over 5 cm is bold; the last columns say whether the
+    predictive controllers all stay within 5 cm and which others do not."""
     by: dict[tuple[float, ...], dict[str, float]] = defaultdict(dict)
     for r in rows:
         by[_cell(r)][r["controller.kind"]] = _mean(r)
+    seen = {k for d in by.values() for k in d}
+    kinds = [k for k in KINDS if k in seen] + sorted(seen - set(KINDS))
+    others = [k for k in kinds if k not in KINDS]
     out = [
-        "| cell | " + " | ".join(KINDS) + " | all within 5 cm |",
-        "| --- | " + " | ".join("---" for _ in KINDS) + " | --- |",
+        "| cell | "
+        + " | ".join(kinds)
+        + " | predictive all within 5 cm |"
+        + (" others over 5 cm |" if others else ""),
+        "| --- | " + " | ".join("---" for _ in kinds) + " | --- |" + (" --- |" if others else ""),
     ]
+
+    def fmt(v: float) -> str:
+        text = f"{v * 100:.2f} cm"
+        return text if v < LIMIT_M else f"**{text}**"
+
     for c, d in by.items():
-        vals = [d.get(k, float("nan")) for k in KINDS]
-        ok = all(v < LIMIT_M for v in vals)
-        out.append(
-            f"| {_label(c)} | "
-            + " | ".join(f"{v * 100:.2f} cm" for v in vals)
-            + f" | {'yes' if ok else '**no**'} |"
-        )
+        vals = [d.get(k, float("nan")) for k in kinds]
+        ok = all(d.get(k, float("nan")) < LIMIT_M for k in KINDS if k in seen)
+        line = f"| {_label(c)} | " + " | ".join(fmt(v) for v in vals)
+        line += f" | {'yes' if ok else '**no**'} |"
+        if others:
+            over = [k for k in others if not d.get(k, float("nan")) < LIMIT_M]
+            line += f" {', '.join(over) if over else 'none'} |"
+        out.append(line)
     return out
 
 
