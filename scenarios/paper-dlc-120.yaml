@@ -4,12 +4,12 @@
 # Compare with paper-dlc-120-nodelay.yaml (same run without delay); the paper's sweep is
 # this file with delay.peak_ts overridden to 1, 2 and 3.
 # Expect metres of tracking error: this centreline asks for far more than mu g at 120 km/h
-# (REFERENCE.md, Track); the paper's results are relative.
+# (docs/track-and-delay.md 1.2); the paper's results are relative.
 name: paper-dlc-120
 description: "Section III: MPC, ISO 3888-2 centreline, 120 km/h, Gaussian delay peak 3 Ts"
 seed: 1
 speed_kmh: 120.0
-ts_s: 0.02            # REFERENCE.md: assumed Ts (the paper only implies Ts < 50 ms)
+ts_s: 0.02            # assumed Ts (the paper only implies Ts < 50 ms; docs/modelling.md)
 duration_s: null      # run until the vehicle passes the end of the track
 track:
   kind: iso3888-centreline
@@ -17,7 +17,7 @@ track:
   run_out_m: 60.0
   vehicle_width_m: 1.8
 controller:
-  kind: mpc           # fixed Np / Nc, G's weights (REFERENCE.md, Controller)
+  kind: mpc           # fixed Np / Nc, G's weights (docs/modelling.md, Eq. 17-18)
   np: 20
   nc: 5
   horizon:

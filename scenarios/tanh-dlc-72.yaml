@@ -1,5 +1,5 @@
 # The tanh double-lane-change path of Gong et al., "Model Predictive Control for Self-Driving
-# Vehicles" (Chapter 5 code; REFERENCE.md, Track) at that code's 72 km/h (20 m/s), with the
+# Vehicles" (Chapter 5 code; docs/track-and-delay.md 1.4) at that code's 72 km/h (20 m/s), with the
 # fixed MPC and G's weights over an ideal network: a cross-check against the textbook example.
 name: tanh-dlc-72
 description: "Gong et al. tanh double lane change, 72 km/h, MPC, no delay"

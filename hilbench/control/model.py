@@ -1,4 +1,4 @@
-"""The controller's prediction model: the paper's Eq. 1-2 (after Gong et al., G in REFERENCE.md).
+"""The controller's prediction model: the paper's Eq. 1-2 (after Gong et al.: G, docs/modelling.md).
 
 State X = [vy, vx, psi, r, Y, X] (body lateral and longitudinal velocity, yaw, yaw rate, ground
 lateral and longitudinal position), input u = front-wheel angle delta.  The continuous model is

@@ -3,7 +3,7 @@
 Each bench node (VCU, gateway, SBW + plant) is a thin wrapper of its pure core
 (``hilbench.sim.cores``); it only turns frames into core inputs and core outputs into frames.
 
-Lockstep (virtual time) protocol, one period k (DESIGN.md "Two clocks, one protocol"):
+Lockstep (virtual time) protocol, one period k (docs/bench.md, "Lockstep (virtual time)"):
 
 1. plant: six VEH_* frames for t_k, then CLK_Tick(k, SAMPLE);
 2. VCU: computes, sends VCU_TargetAngle, then CLK_Ack_VCU(k);

@@ -126,7 +126,7 @@ class TrackConfig(_Frozen):
 
 
 class VehicleConfig(_Frozen):
-    """Overrides of the plant's vehicle parameters (REFERENCE.md defaults; see docs)."""
+    """Overrides of the plant's vehicle parameters (defaults and sources: docs/plant.md)."""
 
     mass_kg: Annotated[float, Field(gt=100, lt=50000)] = 1416.0
     iz_kgm2: Annotated[float, Field(gt=10, lt=1e6)] = 1523.0
@@ -382,7 +382,7 @@ class ControllerGuardConfig(_Frozen):
 
 
 class ControllerConfig(_Frozen):
-    """The controller and its parameters (defaults: G's MPC, REFERENCE.md).
+    """The controller and its parameters (defaults: G's MPC; docs/modelling.md).
 
     ``kind`` picks a built-in (the four predictive controllers of the paper, the textbook
     baselines ``stanley``, ``pure-pursuit`` and ``lqr-preview``) or ``plugin``: then

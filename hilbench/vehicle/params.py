@@ -1,8 +1,8 @@
 """Vehicle, tyre and steer-by-wire parameters of the plant (SI units throughout).
 
-Sources (tags of ``/work/shared/REFERENCE.md``): **P** the paper, **CS** the CarSim
-"C-Class, Hatchback" preset, **G** Gong et al.'s MPC code, **A** assumed here; every value and
-its reasoning is in ``docs/plant.md``.
+Sources (the tags of ``docs/plant.md``): **P** the paper, **CS** the CarSim "C-Class,
+Hatchback" preset, **G** Gong et al.'s MPC code, **A** assumed here; every value, its tag and
+its reasoning are in ``docs/plant.md`` ("Parameters").
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-# REFERENCE.md defaults: total mass, axle geometry, per-tyre cornering stiffness
+# The default vehicle (docs/plant.md, "Parameters"): total mass, axle geometry, per-tyre stiffness
 M, IZ, LF, LR, CF, CR = 1416.0, 1523.0, 1.016, 1.562, 96415.0, 80417.0
 L = LF + LR
 K = M * (LR * CR - LF * CF) / (2 * CF * CR * L**2)  # understeer gradient, s^2/m^2
