@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.transforms import blended_transform_factory
 
 from hilbench.delay import make_sampler
 from hilbench.report.traces import FloatArray, Trace, sideslip
@@ -285,9 +286,13 @@ def _busy_window(tr: Trace, periods: int) -> tuple[int, int]:
 def fig_timeline(traces: Mapping[str, Trace], *, periods: int = 16, title: str) -> Figure:
     """Fig. 3: commands as sent (dashed staircase at send times, x at arrival after the drawn
     delay) against the command the SBW latched at each cycle start (solid staircase), with
-    the latched sequence numbers; one panel per trace."""
+    the latched sequence numbers; one panel per trace.
+
+    Layout (no label sits on another or on the data): the sequence numbers run in a strip above
+    each panel, one centred on each period; the legend stands right of the panels; constrained
+    layout makes room for both."""
     n = max(len(traces), 1)
-    fig = Figure(figsize=(9.0, 2.8 * n), layout="constrained")
+    fig = Figure(figsize=(10.0, 2.9 * n), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]
     for ax, (name, tr) in zip(axes, traces.items(), strict=False):
         a, b = _busy_window(tr, periods)
@@ -309,22 +314,32 @@ def fig_timeline(traces: Mapping[str, Trace], *, periods: int = 16, title: str) 
         ax.step(
             t, applied, where="post", color="#2ca02c", lw=1.6, label="latched (SBW cycle start)"
         )
+        # x in data (the period's middle), y in axes fraction: just above the panel's frame
+        strip = blended_transform_factory(ax.transData, ax.transAxes)
+        half = 0.5 * float(np.median(np.diff(t))) if t.size > 1 else 0.0
         for tk, val, seq, k in zip(
             t, applied, tr["applied_seq"][a:b], tr["cmd_seq"][a:b], strict=True
         ):
             if math.isfinite(seq) and math.isfinite(val):
-                ax.annotate(
+                ax.text(
+                    tk + half,
+                    1.015,
                     f"{int(seq)}",
-                    (tk, val),
-                    textcoords="offset points",
-                    xytext=(2, 3),
+                    transform=strip,
+                    ha="center",
+                    va="bottom",
                     fontsize=6,
+                    clip_on=False,
                     color="#2ca02c" if k - seq <= 1 else "#d62728",
                 )
         ax.set_ylabel(f"{name}\nangle [deg]", fontsize=8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
-    axes[-1].set_xlabel("time [ms]  (labels: latched sequence number; red: 2 or more periods old)")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    axes[-1].set_xlabel(
+        "time [ms]  (numbers above a panel: the sequence number latched in that period; "
+        "red: 2 or more periods old)",
+        fontsize=8,
+    )
     fig.suptitle(title, fontsize=10)
     return fig
 

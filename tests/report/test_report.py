@@ -6,10 +6,15 @@ import os
 import re
 import shutil
 import subprocess
+from collections.abc import Sequence
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
 from hilbench.report import build_run_report, load_trace
 from hilbench.report.figures import _pdf, fig_delay_histograms, fig_timeline, save_figure
@@ -142,3 +147,48 @@ def test_report_renders_in_headless_chromium(run_dir: Path, tmp_path: Path) -> N
     bad_dom = dump(bad_page)
     assert re.search(r'data-broken="1"', bad_dom)
     assert 'data-natural-width="0"' in bad_dom
+
+
+def _fig3_boxes(fig: Figure) -> tuple[list[Bbox], list[Bbox], list[Bbox], list[Bbox]]:
+    """(sequence labels, legends, other text: tick and axis labels and the title, axes areas)."""
+    FigureCanvasAgg(fig)
+    fig.draw_without_rendering()
+    r = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    seq = [t.get_window_extent(r) for ax in fig.axes for t in ax.texts if t.get_text().isdigit()]
+    legends = [lg.get_window_extent(r) for ax in fig.axes if (lg := ax.get_legend()) is not None]
+    title = getattr(fig, "_suptitle", None)  # the suptitle's Text (no public getter)
+    other: list[Bbox] = [title.get_window_extent(r)] if title is not None else []
+    for ax in fig.axes:
+        for lab in (*ax.get_xticklabels(), *ax.get_yticklabels(), ax.xaxis.label, ax.yaxis.label):
+            if lab.get_visible() and lab.get_text():
+                other.append(lab.get_window_extent(r))
+    areas = [ax.bbox for ax in fig.axes]
+    return seq, legends, other, areas
+
+
+def _overlaps(a: Sequence[Bbox], b: Sequence[Bbox] | None = None) -> list[tuple[int, int]]:
+    if b is None:
+        return [(i, j) for i, j in combinations(range(len(a)), 2) if a[i].overlaps(a[j])]
+    return [(i, j) for i in range(len(a)) for j in range(len(b)) if a[i].overlaps(b[j])]
+
+
+@pytest.mark.parametrize("seq_offset", [0, 100_000])
+def test_fig3_labels_do_not_overlap(run_dir: Path, shots: Path, seq_offset: int) -> None:
+    tr = dict(load_trace(run_dir / "trace.csv"))
+    # long runs have six-digit sequence numbers: wider labels in the same strip
+    tr["applied_seq"] = tr["applied_seq"] + seq_offset
+    tr["cmd_seq"] = tr["cmd_seq"] + seq_offset
+    fig = fig_timeline(
+        {"mpc": tr, "ampc": tr, "um-ampc": tr}, title="Fig. 3: sent vs latched commands"
+    )
+    seq, legends, other, areas = _fig3_boxes(fig)
+    assert len(seq) >= 3 * 12 and len(legends) == 3 and len(other) > 20
+    assert _overlaps(seq) == [], "sequence labels overlap each other"
+    assert _overlaps(seq, areas) == [], "a sequence label sits on the data"
+    assert _overlaps(legends, areas) == [], "a legend covers the data"
+    assert _overlaps(seq, legends) == [] and _overlaps(seq, other) == []
+    assert _overlaps(legends, other) == [] and _overlaps(legends) == []
+    page = Bbox.from_bounds(0, 0, fig.bbox.width, fig.bbox.height)
+    assert all(page.contains(b.x0, b.y0) and page.contains(b.x1, b.y1) for b in seq + legends)
+    png = save_figure(fig, shots, f"fig03_timeline-{seq_offset}", ("png",))["png"]
+    assert png.read_bytes()[:8] == PNG_MAGIC and png.stat().st_size > 20_000
