@@ -3,6 +3,7 @@ console that is not a terminal, and ``hilbench watch``."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import re
@@ -19,7 +20,8 @@ import hilbench.cli.run
 from hilbench.cli.app import app
 from hilbench.cli.live import render
 from hilbench.scenario import load_scenario
-from hilbench.tools.live import LiveMonitor
+from hilbench.tools.live import LiveMonitor, LiveSnapshot
+from tests.chromium import pixels, screenshot
 
 #: 100 periods (2 s) at 200 km/h, Gaussian delay peak 3 Ts: the lane change starts, the
 #: mailbox overwrites commands.
@@ -222,3 +224,55 @@ def test_a_finished_run_shows_a_full_bar_and_a_stopped_wall_clock(
     text = con.export_text()
     ran = snap.k + 1
     assert f"{ran}/{ran} periods" in text and "5.0 s wall" in text
+
+
+def _bar_html(snap: LiveSnapshot, periods: tuple[int, int | None], path: Path) -> str:
+    con = Console(record=True, width=120, force_terminal=True, file=io.StringIO())
+    con.print(render(snap, interface="virtual", periods=periods))
+    text = con.export_text(clear=False)
+    path.write_text(con.export_html(inline_styles=True), encoding="utf-8")
+    return text
+
+
+#: rich's default theme: a finished bar, the filled part of a running bar, the empty rest
+BAR_FINISHED, BAR_COMPLETE = (114, 156, 31), (249, 38, 114)
+
+
+def test_live_view_screenshot_full_bar_and_stopped_clock(
+    tmp_path: Path, shots: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The live panel as the user sees it (rich's HTML export, shot in headless Chromium): a
+    finished run with duration_s null shows a full bar in the finished colour and a wall clock
+    that stopped at STOP; the same run while running (the control) shows a part-filled bar."""
+    path = tmp_path / "open.yaml"
+    path.write_text(SCENARIO.replace("duration_s: 2.0", "duration_s: null"), encoding="utf-8")
+    assert bench(path, tmp_path / "run", "--quiet")[0] == 0
+    t = [0.0]
+    mon = LiveMonitor(tmp_path / "run", load_scenario(path), clock=lambda: t[0])
+    upper = mon.expected_periods
+    t[0] = 5.0
+    snap = mon.poll()
+    t[0] = 60.0
+    done = mon.poll()
+    assert snap.k is not None and upper is not None and upper > snap.k + 1
+    ran = snap.k + 1
+    text = _bar_html(done, (ran, upper), shots / "live-stopped.html")
+    assert f"{ran}/{ran} periods" in text and "5.0 s wall" in text and "stopped (STOP tick)" in text
+    running = dataclasses.replace(done, stopped=False)
+    rtext = _bar_html(running, (ran, upper), shots / "live-running.html")
+    assert f"{ran}/{upper} periods" in rtext and "running" in rtext
+
+    stopped_png = screenshot(
+        shots / "live-stopped.html", shots / "live-stopped.png", width=1280, height=480
+    )
+    running_png = screenshot(
+        shots / "live-running.html", shots / "live-running.png", width=1280, height=480
+    )
+    for png in (stopped_png, running_png):
+        assert png.stat().st_size > 10_000
+    # the screenshot of the stopped run: the bar is drawn whole, in the finished colour
+    assert pixels(stopped_png, BAR_FINISHED, tol=24) > 200
+    assert pixels(stopped_png, BAR_COMPLETE, tol=24) == 0
+    # the control: a running bar is drawn in the other colour (so the check above can fail)
+    assert pixels(running_png, BAR_COMPLETE, tol=24) > 100
+    assert pixels(running_png, BAR_FINISHED, tol=24) == 0

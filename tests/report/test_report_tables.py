@@ -5,18 +5,15 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
 from pathlib import Path
 
-import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
 from hilbench.experiments.results import pct_significance
 from hilbench.report.html import Cell, HtmlReport
+from tests.chromium import dump_dom, pixels, screenshot
 from tests.experiments.conftest import write_fast
-
-from .test_report import _chromium
 
 runner = CliRunner()
 
@@ -37,41 +34,13 @@ def test_only_cells_are_coloured() -> None:
     assert "<td>-5.0 %</td>" in html and '<td class="neg">1.0<br>-5.0 ± 1.0 %</td>' in html
 
 
-def _chromium_dom(page: Path, shot: Path) -> str:
-    exe = _chromium()
-    if exe is None:
-        pytest.skip("chromium not installed (Debian package 'chromium')")
-    common = [
-        exe,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-        "--disable-dev-shm-usage",
-        "--window-size=1024,900",
-        "--run-all-compositor-stages-before-draw",
-        "--virtual-time-budget=5000",
-    ]
-    for extra in (["--dump-dom"], [f"--screenshot={shot}"]):
-        profile = shot.parent / f"profile-{extra[0][2:8]}"
-        res = subprocess.run(
-            [*common, f"--user-data-dir={profile}", *extra, page.as_uri()],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=False,
-        )
-        assert res.returncode == 0, res.stderr[-2000:]
-        if extra == ["--dump-dom"]:
-            dom = res.stdout
-    assert shot.stat().st_size > 10_000  # the screenshot the issue asks to see
-    return dom
+#: the CSS colours of a significant improvement (.neg) and worsening (.pos) in the tables
+NEG_RGB, POS_RGB = (0x1A, 0x7F, 0x37), (0xB4, 0x23, 0x18)
 
 
-def test_compare_report_colours_significant_cells_and_fits_1024(tmp_path: Path) -> None:
+def test_compare_report_colours_significant_cells_and_fits_1024(
+    tmp_path: Path, shots: Path
+) -> None:
     scn = write_fast(tmp_path)
     out = tmp_path / "cmp"
     res = runner.invoke(
@@ -111,13 +80,19 @@ def test_compare_report_colours_significant_cells_and_fits_1024(tmp_path: Path) 
     # the headline and the all-cells tables hold the same (one distribution, one peak) rows
     assert html.count('<td class="neg">') == 2 * want["neg"]
     assert html.count('<td class="pos">') == 2 * want["pos"]
-    shot = tmp_path / "compare-report.png"
-    dom = _chromium_dom(out / "report.html", shot)
+    dom = dump_dom(out / "report.html")
     width = re.search(r'data-page-width="(\d+)"', dom)
     assert width is not None and int(width.group(1)) <= 1024
+    # the screenshot the issue asks to see: 1024 px wide, tall enough for both tables
+    shot = screenshot(out / "report.html", shots / "compare-report.png", height=2400)
+    assert shot.stat().st_size > 50_000
+    # coloured text in the screenshot exactly where a cell is significant
+    for rgb, key in ((NEG_RGB, "neg"), (POS_RGB, "pos")):
+        seen = pixels(shot, rgb, tol=12)
+        assert (seen > 0) == (want[key] > 0), (key, seen, want)
 
 
-def test_bench_run_report_matches_its_metrics(tmp_path: Path) -> None:
+def test_bench_run_report_matches_its_metrics(tmp_path: Path, shots: Path) -> None:
     scn = write_fast(tmp_path)
     out = tmp_path / "bench"
     res = runner.invoke(app, ["run", str(scn), "-i", "virtual", "-o", str(out), "-q"])
@@ -134,3 +109,12 @@ def test_bench_run_report_matches_its_metrics(tmp_path: Path) -> None:
     assert f"<td>CRC errors</td><td>{bus['crc_errors']}</td>" in html
     n = bus["frames_by_name"]["SBW_TargetAngle"]
     assert f"<td>SBW_TargetAngle</td><td>{n}</td>" in html
+    # the page as a user sees it: the Bus section is on it, nothing wider than 1024 px
+    dom = dump_dom(out / "report.html")
+    assert "<h2>Bus</h2>" in dom and "<td>relaxations</td>" not in dom
+    status = re.search(r'data-total="(\d+)"[^>]*data-broken="(\d+)"', dom)
+    assert status is not None and status.group(2) == "0" and int(status.group(1)) >= 2
+    width = re.search(r'data-page-width="(\d+)"', dom)
+    assert width is not None and int(width.group(1)) <= 1024
+    shot = screenshot(out / "report.html", shots / "bench-run-report.png", height=2400)
+    assert shot.stat().st_size > 50_000
