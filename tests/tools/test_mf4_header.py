@@ -6,6 +6,7 @@ from pathlib import Path
 
 import cantools
 import pytest
+from cantools.database import Database
 
 from hilbench import __version__
 from hilbench.bus.log import read_candump_log
@@ -39,16 +40,19 @@ def _expected(log: Path) -> dict[str, dict[str, list[float]]]:
     """{message: {signal: values in log order}} decoded by cantools from the DBC (signals
     with a value table left out: asammdf gives those as text)."""
     db = cantools.database.load_file(str(DEFAULT_DBC))
+    assert isinstance(db, Database)
     out: dict[str, dict[str, list[float]]] = {}
     for msg in read_candump_log(log):
         try:
             m = db.get_message_by_frame_id(msg.arbitration_id)
         except KeyError:
             continue
-        dec = m.decode(msg.data, decode_choices=False, scaling=True)
+        dec = m.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        assert isinstance(dec, dict)
         for sig, val in dec.items():
             if m.get_signal_by_name(sig).choices:
                 continue
+            assert isinstance(val, int | float)
             out.setdefault(m.name, {}).setdefault(sig, []).append(float(val))
     return out
 
