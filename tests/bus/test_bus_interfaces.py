@@ -114,6 +114,7 @@ def test_udp_group_names() -> None:
             udp_group_for(bad)
 
 
+@pytest.mark.slow
 @pytest.mark.netns
 def test_udp_netns_two_processes_exchange_frames(no_leftover_namespaces: None) -> None:
     _need_netns()
@@ -154,6 +155,7 @@ def test_udp_netns_two_processes_exchange_frames(no_leftover_namespaces: None) -
     assert ns not in list_netns()
 
 
+@pytest.mark.slow
 @pytest.mark.netns
 def test_udp_netns_filters_early_and_reads_plain_python_can(
     no_leftover_namespaces: None,
@@ -215,6 +217,7 @@ def test_private_netns_refuses_existing_and_bad_names(no_leftover_namespaces: No
         pass
 
 
+@pytest.mark.slow
 @pytest.mark.netns
 def test_vcan_up_gives_a_reason_inside_a_namespace(no_leftover_namespaces: None) -> None:
     _need_netns()

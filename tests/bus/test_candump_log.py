@@ -125,6 +125,7 @@ def test_bench_log_matches_format_and_reads_back(tmp_path: Path) -> None:
     assert all(codec.decode(m) is not None for m in back)
 
 
+@pytest.mark.slow
 def test_cantools_decode_reads_every_line(tmp_path: Path) -> None:
     path = tmp_path / "bench.log"
     with CandumpLogWriter(path, "vcan0", clock=lambda: 1.0) as w:

@@ -60,6 +60,7 @@ def work(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return d
 
 
+@pytest.mark.slow
 def test_blocker_hides_the_extras_only() -> None:
     head = BLOCKER.replace("main()", "")
     for mod in BLOCKED:
@@ -76,6 +77,7 @@ def test_blocker_hides_the_extras_only() -> None:
     assert ok.returncode == 0
 
 
+@pytest.mark.slow
 def test_core_commands_work_without_extras(work: Path) -> None:
     proc = _hilbench("sim", "fast.yaml", "-o", "sim", "-q", cwd=work)
     assert proc.returncode == 0, proc.stderr
@@ -94,6 +96,7 @@ def test_core_commands_work_without_extras(work: Path) -> None:
         assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow
 def test_mf4_export_names_its_extra(work: Path) -> None:
     if not (work / "bench").exists():
         _hilbench("run", "fast.yaml", "-i", "virtual", "-o", "bench", "-q", cwd=work)
@@ -104,6 +107,7 @@ def test_mf4_export_names_its_extra(work: Path) -> None:
     assert not (work / "bench" / "bus.mf4").exists()
 
 
+@pytest.mark.slow
 def test_dask_executor_names_its_extra(work: Path) -> None:
     proc = _hilbench(
         "compare", "fast.yaml", "--controllers", "mpc", "--seeds", "2", "--peaks", "1",
@@ -113,6 +117,7 @@ def test_dask_executor_names_its_extra(work: Path) -> None:
     assert "pip install 'hilbench[experiments]'" in _one_line_hint(proc, "experiments")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["compare", "sweep", "tune"])
 def test_experiments_finish_and_name_the_plots_extra(work: Path, command: str) -> None:
     out = work / f"{command}-out"
@@ -139,6 +144,7 @@ def test_experiments_finish_and_name_the_plots_extra(work: Path, command: str) -
     _one_line_hint(proc, "plots")
 
 
+@pytest.mark.slow
 def test_report_of_a_run_names_the_plots_extra(work: Path) -> None:
     _hilbench("sim", "fast.yaml", "-o", "sim2", "-q", cwd=work)
     proc = _hilbench("report", "sim2", cwd=work)

@@ -200,6 +200,7 @@ def test_render_before_the_log_exists(scenario: Path, tmp_path: Path) -> None:
         assert max(len(line) for line in text.splitlines()) <= width
 
 
+@pytest.mark.slow
 def test_a_finished_run_shows_a_full_bar_and_a_stopped_wall_clock(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -238,6 +239,7 @@ def _bar_html(snap: LiveSnapshot, periods: tuple[int, int | None], path: Path) -
 BAR_FINISHED, BAR_COMPLETE = (114, 156, 31), (249, 38, 114)
 
 
+@pytest.mark.slow
 def test_live_view_screenshot_full_bar_and_stopped_clock(
     tmp_path: Path, shots: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -79,6 +79,7 @@ def test_import_app_imports_only_the_cli_of_hilbench() -> None:
     assert outside == ["hilbench.errors", "hilbench.resources"]  # both standard library only
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv",
     [

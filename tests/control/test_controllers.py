@@ -78,6 +78,7 @@ def test_every_controller_tracks_a_smooth_path(
     assert ctl.failures == 0  # type: ignore[attr-defined]
 
 
+@pytest.mark.slow
 def test_delay_aware_controllers_beat_mpc_under_constant_delay(
     path: SinePath, params: ModelParams
 ) -> None:

@@ -115,6 +115,7 @@ def test_adaptive_paper_form_at_small_ts_warns() -> None:
     assert line.startswith("s: controller.horizon: WARNING: Eq. 8 gives Np 15")
 
 
+@pytest.mark.slow
 def test_cli_prints_the_warning_as_one_line(tmp_path: Path) -> None:
     import subprocess
     import sys

@@ -14,6 +14,7 @@ from hilbench.cli.app import app
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_compare_small_matrix(fast_scenario: Path, tmp_path: Path) -> None:
     out = tmp_path / "cmp"
     res = runner.invoke(
@@ -170,6 +171,7 @@ def test_report_of_a_non_run_dir_exit_2(tmp_path: Path) -> None:
     assert "metrics.json" in res.output
 
 
+@pytest.mark.slow
 def test_compare_with_the_scenarios_own_trace(tmp_path: Path) -> None:
     (tmp_path / "rec.csv").write_text("t,delay\n0.0,0.01\n0.1,0.06\n0.2,0.02\n", encoding="utf-8")
     scn = tmp_path / "trace.yaml"

@@ -32,6 +32,7 @@ def _key(recs: list[RunRecord]) -> list[tuple[int, int, dict[str, object]]]:
     return [(r.index, r.steps, strip_wall_clock(r.metrics)) for r in recs]
 
 
+@pytest.mark.slow
 def test_results_identical_across_executors(fast_scenario: Path) -> None:
     distributed = pytest.importorskip("distributed")
     tasks = _tasks(fast_scenario)

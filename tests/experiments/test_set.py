@@ -21,6 +21,7 @@ def _ok(args: list[str]) -> str:
     return res.output
 
 
+@pytest.mark.slow
 def test_sim_set_applies_echoes_and_reports(fast_scenario: Path, tmp_path: Path) -> None:
     plain, changed = tmp_path / "plain", tmp_path / "set"
     _ok(["sim", str(fast_scenario), "-o", str(plain), "-q"])
@@ -78,6 +79,7 @@ def test_run_set_on_the_virtual_bus(fast_scenario: Path, tmp_path: Path) -> None
     assert json.loads((out / "metrics.json").read_text(encoding="utf-8"))["seed"] == 4
 
 
+@pytest.mark.slow
 def test_compare_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None:
     out = tmp_path / "cmp"
     args = ["compare", str(fast_scenario), "--controllers", "mpc", "--distributions", "uniform"]
@@ -92,6 +94,7 @@ def test_compare_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> N
     assert res.exit_code == 2 and "--distributions" in res.output
 
 
+@pytest.mark.slow
 def test_sweep_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None:
     sw = tmp_path / "sw.yaml"
     sw.write_text(
@@ -109,6 +112,7 @@ def test_sweep_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> Non
     assert res.exit_code == 2 and "sweeps it" in res.output
 
 
+@pytest.mark.slow
 def test_tune_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None:
     out = tmp_path / "tune"
     args = ["tune", str(fast_scenario), "--controller", "ampc", "--seeds", "1", "-p", "2"]
@@ -125,6 +129,7 @@ def test_tune_set_reaches_every_run(fast_scenario: Path, tmp_path: Path) -> None
     assert res.exit_code == 2 and "tune sets it" in res.output
 
 
+@pytest.mark.slow
 def test_compare_prints_the_run_count_and_an_estimate(
     fast_scenario: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

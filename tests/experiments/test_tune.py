@@ -35,6 +35,7 @@ def _settings(scenario: Path) -> TuneSettings:
 PSO = PsoSettings(particles=4, iterations=3, seed=3)
 
 
+@pytest.mark.slow
 def test_tune_improves_and_resumes_identically(scenario: Path, tmp_path: Path) -> None:
     with InProcessExecutor() as ex:
         full = run_tune(

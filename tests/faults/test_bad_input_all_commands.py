@@ -654,6 +654,7 @@ def test_export_dbc_fifo_and_size(w: dict[str, Path], monkeypatch: pytest.Monkey
     )
 
 
+@pytest.mark.slow
 def test_export_reads_a_pipe_once(w: dict[str, Path]) -> None:
     """stdin, /dev/stdin and <(...) give the full file (before: a header-only file, exit 0)."""
     frames = len(w["log"].read_text().splitlines())
@@ -980,6 +981,7 @@ def _sparse(path: Path, mib: int) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(120)
 def test_memory_stays_flat_for_inputs_that_would_blow_up(w: dict[str, Path]) -> None:
     """Before the bounds: a 100 MB delay trace took 2.3 GB, ``compare --seeds 1e9`` built 1e10

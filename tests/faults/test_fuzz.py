@@ -93,6 +93,7 @@ def clean_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str,
     return res.out_dir, res.metrics
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface", interfaces())
 def test_lockstep_run_under_fuzz_equals_the_clean_run(
     tmp_path: Path,
@@ -128,6 +129,7 @@ def test_lockstep_run_under_fuzz_equals_the_clean_run(
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface", interfaces())
 def test_realtime_run_survives_fuzz(
     tmp_path: Path, interface: str, fault_table: FaultTable
@@ -191,6 +193,7 @@ def _stray_clock(
     return forge()
 
 
+@pytest.mark.slow
 def test_stray_clock_frames_do_not_disturb_lockstep(
     tmp_path: Path, clean_run: tuple[Path, dict[str, object]], fault_table: FaultTable
 ) -> None:

@@ -107,6 +107,7 @@ FUZZ = settings(
 )
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_fuzz_replay_and_export(bench: tuple[Path, list[str]]) -> None:
     scenario, real = bench

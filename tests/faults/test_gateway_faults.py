@@ -126,6 +126,7 @@ def _column(path: Path, name: str) -> list[str]:
         return [row[name] for row in csv.DictReader(fh)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface", interfaces())
 def test_bench_injects_exactly_as_the_simulation(
     tmp_path: Path, interface: str, fault_table: FaultTable
@@ -190,6 +191,7 @@ def test_duplicates_are_rejected_by_their_counter(tmp_path: Path, fault_table: F
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["loss", "gilbert_elliott", "reorder", "corrupt"])
 def test_each_fault_alone_matches_on_the_bench(
     tmp_path: Path, kind: str, fault_table: FaultTable

@@ -149,6 +149,7 @@ def _signal_later(ctx: BenchContext, role: str, sig: signal.Signals) -> Iterator
     t.join(5.0)
 
 
+@pytest.mark.slow
 @needs_netns
 def test_sigkill_of_the_plant_fails_hilbench_run(tmp_path: Path, fault_table: FaultTable) -> None:
     proc, out = _launch(tmp_path, "udp-netns")
@@ -166,6 +167,7 @@ def test_sigkill_of_the_plant_fails_hilbench_run(tmp_path: Path, fault_table: Fa
     )
 
 
+@pytest.mark.slow
 @needs_netns
 @pytest.mark.parametrize("role", ["vcu", "gateway", "recorder"])
 def test_sigkill_of_a_node(tmp_path: Path, role: str, fault_table: FaultTable) -> None:
@@ -189,6 +191,7 @@ def test_sigkill_of_a_node(tmp_path: Path, role: str, fault_table: FaultTable) -
     )
 
 
+@pytest.mark.slow
 @needs_netns
 def test_sigstop_of_a_node_is_detected_and_named(tmp_path: Path, fault_table: FaultTable) -> None:
     path = scenario_file(tmp_path, duration=LONG)
@@ -214,6 +217,7 @@ def test_sigstop_of_a_node_is_detected_and_named(tmp_path: Path, fault_table: Fa
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface", ["virtual", pytest.param("udp-netns", marks=needs_netns)])
 def test_ctrl_c_stops_everything_cleanly(
     tmp_path: Path, interface: str, fault_table: FaultTable

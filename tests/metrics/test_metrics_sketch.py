@@ -70,6 +70,7 @@ def test_merge_equals_single_stream_and_is_deterministic() -> None:
         a.merge(QuantileSketch(0.01))
 
 
+@pytest.mark.slow
 def test_memory_is_bounded() -> None:
     sk = QuantileSketch(ALPHA, max_bins=4096)  # 4096 buckets span 3.5 decades at 0.1 %
     x = np.logspace(-9, 9, 50001)  # 18 decades: ~20700 buckets without the cap

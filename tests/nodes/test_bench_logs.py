@@ -18,6 +18,7 @@ from hilbench.scenario import load_scenario
 from .conftest import PAPER, bench_run, sim_run
 
 
+@pytest.mark.slow
 def test_latch_rule_is_visible_in_the_log(bench_dir: Path) -> None:
     """Count commands overwritten before any SBW cycle start from the raw log, independently
     of hilbench's decoder: every SBW_Arrival is a command that reached the mailbox; every
@@ -55,6 +56,7 @@ def test_python_can_reads_every_line(bench_dir: Path) -> None:
     assert len(frames) == len(lines) == b.metrics["bus"]["frames"]  # type: ignore[index]
 
 
+@pytest.mark.slow
 def test_cantools_decode_decodes_every_frame(bench_dir: Path) -> None:
     b = bench_run(bench_dir, "virtual", 1)
     log = (b.out_dir / "bus.log").read_text()

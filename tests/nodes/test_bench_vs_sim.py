@@ -25,6 +25,7 @@ def _column(path: Path, name: str) -> list[str]:
         return [row[name] for row in csv.DictReader(fh)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("interface", "seed"), bench_cases(SEEDS))
 def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, seed: int) -> None:
     b = bench_run(bench_dir, interface, seed)
@@ -49,6 +50,7 @@ def test_bench_equals_bus_quantised_simulation(bench_dir: Path, interface: str, 
         assert cpus["plant"] == cpus["vcu"] == cpus["gateway"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_bench_within_one_percent_of_plain_simulation(bench_dir: Path, seed: int) -> None:
     b = bench_run(bench_dir, "virtual", seed)
@@ -63,6 +65,7 @@ def test_bench_within_one_percent_of_plain_simulation(bench_dir: Path, seed: int
         assert abs(vb - vs) <= 0.01 * abs(vs), key
 
 
+@pytest.mark.slow
 def test_two_lockstep_runs_give_identical_logs(bench_dir: Path) -> None:
     a = bench_run(bench_dir, "virtual", 1, "a")
     b = bench_run(bench_dir, "virtual", 1, "b")
@@ -73,6 +76,7 @@ def test_two_lockstep_runs_give_identical_logs(bench_dir: Path) -> None:
     assert (a.out_dir / "trace.csv").read_bytes() == (b.out_dir / "trace.csv").read_bytes()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interface", interfaces())
 def test_vcu_recovers_every_drawn_delay(bench_dir: Path, interface: str) -> None:
     """Every command that reached the SBW before the run ended: the VCU's recovered delay

@@ -8,6 +8,8 @@ import sys
 import time
 from functools import partial
 
+import pytest
+
 from hilbench.nodes.readiness import READY_STALL_S, READY_TIMEOUT_S, ReadyWatch, cpu_seconds
 
 
@@ -83,6 +85,7 @@ def test_cpu_seconds_reads_proc() -> None:
     assert cpu_seconds(proc.pid) is None  # reaped: gone
 
 
+@pytest.mark.slow
 def test_node_entry_point_skips_asammdf_and_scipy_special() -> None:
     code = (
         "import sys, hilbench.node_main; "

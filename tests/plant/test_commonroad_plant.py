@@ -69,6 +69,7 @@ def test_steady_yaw_rate_is_of_the_single_track_order() -> None:
     assert mb.state.delta == pytest.approx(0.01, abs=1e-6)  # the servo reached the target
 
 
+@pytest.mark.slow
 def test_commonroad_plant_tracks_the_followable_dlc() -> None:
     scn = load_scenario(
         ROOT / "scenarios" / "followable-dlc-80.yaml",

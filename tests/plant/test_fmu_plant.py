@@ -39,6 +39,7 @@ def _native(d: Path) -> Scenario:
     return load_scenario(write_scenario(d, {"kind": "single-track"}, name="native"))
 
 
+@pytest.mark.slow
 def test_fmu_plant_in_sim_equals_native_plant(fmu_scenario: MakeScenario) -> None:
     scn, d = fmu_scenario()
     fmu = simulate(scn, base_dir=d, out_dir=d / "fmu", include_timing=False)
@@ -70,6 +71,7 @@ def test_fmu_plant_steps_like_the_native_plant_between_cycle_starts(
         core_f.plant.close()
 
 
+@pytest.mark.slow
 def test_fmu_plant_on_the_virtual_bench_equals_native_and_is_deterministic(
     fmu_scenario: MakeScenario,
 ) -> None:
@@ -190,6 +192,7 @@ FAILURES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(FAILURES))
 def test_fmu_failing_mid_run_ends_the_sim_cleanly(fmu_scenario: MakeScenario, case: str) -> None:
     params, phrase = FAILURES[case]
@@ -205,6 +208,7 @@ def test_fmu_failing_mid_run_ends_the_sim_cleanly(fmu_scenario: MakeScenario, ca
     assert res.exit_code == 1 and res.stderr.count("\n") == 1 and phrase in res.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(FAILURES))
 def test_fmu_failing_mid_run_ends_the_bench_cleanly(fmu_scenario: MakeScenario, case: str) -> None:
     params, phrase = FAILURES[case]
@@ -220,6 +224,7 @@ def test_fmu_failing_mid_run_ends_the_bench_cleanly(fmu_scenario: MakeScenario, 
     assert 95 <= metrics["samples"] <= 101
 
 
+@pytest.mark.slow
 def test_fmu_plant_in_node_processes_equals_native(fmu_scenario: MakeScenario) -> None:
     """udp-netns: the plant is its own process (it loads the FMU there), frames as in the
     virtual native run, one by one."""

@@ -54,6 +54,7 @@ def test_baselines_stay_on_the_road_on_the_paper_centreline() -> None:
     assert _mean(spun, "sideslip_error_rad") > math.radians(10.0)
 
 
+@pytest.mark.slow
 def test_lqr_delay_compensation_helps_under_delay() -> None:
     ov = {"controller.kind": "lqr-preview", "delay.kind": "constant", "delay.value_s": 0.1}
     path = SCENARIOS / "followable-dlc-80.yaml"

@@ -42,6 +42,7 @@ def dask_client():  # type: ignore[no-untyped-def]
     cluster.close()
 
 
+@pytest.mark.slow
 def test_compare_with_plugins_local_pool_and_dask(
     example_installed: Path, tmp_path: Path, dask_client: object
 ) -> None:
@@ -74,6 +75,7 @@ def test_compare_with_plugins_local_pool_and_dask(
     assert cell_name("gaussian", 3, PLUGIN) == "gaussian-p3-plugin-tests.plugins.faulty-faulty"
 
 
+@pytest.mark.slow
 def test_compare_cli_table_names_the_plugins(example_installed: Path, tmp_path: Path) -> None:
     scn = write_scenario(tmp_path, plugin=None, kind="mpc", duration=3.6, fast=True)
     out = tmp_path / "cmp"
@@ -106,6 +108,7 @@ def test_compare_refuses_a_plugin_it_cannot_load(item: str, phrase: str) -> None
         )
 
 
+@pytest.mark.slow
 def test_sweep_over_plugin_params_local_and_dask(tmp_path: Path, dask_client: object) -> None:
     write_scenario(tmp_path, params="{mode: none}", duration=3.6, fast=True)
     sw = tmp_path / "sw.yaml"
@@ -127,6 +130,7 @@ def test_sweep_over_plugin_params_local_and_dask(tmp_path: Path, dask_client: ob
     assert len(set(errs)) == 3  # the runs differ (else equality would prove nothing)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(900)  # two executors, a Dask worker process to start
 def test_tune_a_plugin_parameter_local_and_dask(tmp_path: Path, dask_client: object) -> None:
     scn = write_scenario(tmp_path, kind="stanley", plugin=None, duration=3.6, fast=True)
@@ -148,6 +152,7 @@ def test_tune_a_plugin_parameter_local_and_dask(tmp_path: Path, dask_client: obj
         TuneSettings(scenario=str(scn), controller="stanley", params=(("k", 0.1, 2.0),))
 
 
+@pytest.mark.slow
 def test_tune_cli_with_param(tmp_path: Path) -> None:
     scn = write_scenario(tmp_path, kind="stanley", plugin=None, duration=3.6, fast=True)
     out = tmp_path / "tune"

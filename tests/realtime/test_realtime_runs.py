@@ -39,6 +39,7 @@ def _check_section(m: dict[str, Any]) -> dict[str, Any]:
     return rt
 
 
+@pytest.mark.slow
 def test_a_realtime_run_on_virtual_attributes_its_misses(tmp_path: Path) -> None:
     m = _realtime(tmp_path, "virtual", **{"clock.dilation": 2.0})
     rt = _check_section(m)
@@ -47,6 +48,7 @@ def test_a_realtime_run_on_virtual_attributes_its_misses(tmp_path: Path) -> None
     assert sorted(p.name for p in tmp_path.glob("probe-cpu*.txt"))
 
 
+@pytest.mark.slow
 @pytest.mark.netns
 def test_a_realtime_run_on_udp_netns_attributes_its_misses(tmp_path: Path) -> None:
     ok, why = netns_available()
@@ -58,6 +60,7 @@ def test_a_realtime_run_on_udp_netns_attributes_its_misses(tmp_path: Path) -> No
     assert {"node-vcu.json", "node-plant.json"} <= node_files
 
 
+@pytest.mark.slow
 def test_the_probe_can_be_switched_off(tmp_path: Path) -> None:
     m = _realtime(tmp_path, "virtual", **{"clock.dilation": 2.0, "clock.probe": False})
     rt = m["realtime"]
@@ -67,6 +70,7 @@ def test_the_probe_can_be_switched_off(tmp_path: Path) -> None:
     assert not list(tmp_path.glob("probe-cpu*.txt"))
 
 
+@pytest.mark.slow
 def test_auto_dilation_is_chosen_written_down_and_used(tmp_path: Path) -> None:
     m = _realtime(tmp_path, "virtual", **{"clock.dilation": "auto"})
     rt = _check_section(m)

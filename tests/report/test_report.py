@@ -102,6 +102,7 @@ def _chromium() -> str | None:
     return None
 
 
+@pytest.mark.slow
 def test_report_renders_in_headless_chromium(run_dir: Path, tmp_path: Path) -> None:
     exe = _chromium()
     if exe is None:
@@ -172,6 +173,7 @@ def _overlaps(a: Sequence[Bbox], b: Sequence[Bbox] | None = None) -> list[tuple[
     return [(i, j) for i in range(len(a)) for j in range(len(b)) if a[i].overlaps(b[j])]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seq_offset", [0, 100_000])
 def test_fig3_labels_do_not_overlap(run_dir: Path, shots: Path, seq_offset: int) -> None:
     tr = dict(load_trace(run_dir / "trace.csv"))

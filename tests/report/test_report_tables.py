@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
@@ -38,6 +39,7 @@ def test_only_cells_are_coloured() -> None:
 NEG_RGB, POS_RGB = (0x1A, 0x7F, 0x37), (0xB4, 0x23, 0x18)
 
 
+@pytest.mark.slow
 def test_compare_report_colours_significant_cells_and_fits_1024(
     tmp_path: Path, shots: Path
 ) -> None:
@@ -92,6 +94,7 @@ def test_compare_report_colours_significant_cells_and_fits_1024(
         assert (seen > 0) == (want[key] > 0), (key, seen, want)
 
 
+@pytest.mark.slow
 def test_bench_run_report_matches_its_metrics(tmp_path: Path, shots: Path) -> None:
     scn = write_fast(tmp_path)
     out = tmp_path / "bench"

@@ -41,6 +41,7 @@ def _check_row(row: dict[str, object], steps: int) -> None:
     assert 10.0 < rss0 <= rss < 4096.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("solver", "bucket"),
     [("daqp", "DAQP (bounds, data update, solve)"), ("osqp", "OSQP solve (ADMM iterations)")],
@@ -79,6 +80,7 @@ def test_target_verdict(bc: ModuleType) -> None:
     assert row["verdict"] == ("PASS" if row["p99_ms"] < 1.0 else "FAIL")
 
 
+@pytest.mark.slow
 def test_main_writes_json_isolated(
     bc: ModuleType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -102,6 +104,7 @@ def test_bad_controller_is_an_argparse_error(bc: ModuleType) -> None:
     assert exc.value.code == 2
 
 
+@pytest.mark.slow
 def test_dompc_solves_the_same_problem() -> None:
     pytest.importorskip("do_mpc")
     pytest.importorskip("casadi")
@@ -128,6 +131,7 @@ def test_dompc_solves_the_same_problem() -> None:
     assert all(f" {m} " in table for m in ("time", "block", "step"))
 
 
+@pytest.mark.slow
 def test_dompc_time_method_gives_hilbench_the_same_wall_time() -> None:
     """The time method: after each do-mpc block hilbench runs for as long, whole passes back
     to back (fresh controller each), so it makes several passes per do-mpc pass."""
@@ -152,6 +156,7 @@ def test_dompc_time_method_gives_hilbench_the_same_wall_time() -> None:
     assert 0.3 * dm_s <= hil_s <= 1.5 * dm_s  # timed steps take most of the matched budget
 
 
+@pytest.mark.slow
 def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
     pytest.importorskip("do_mpc")
     bd = _load("bench_dompc")
@@ -207,6 +212,7 @@ def test_dompc_flat_writes_equal_the_struct_writes() -> None:
         assert float(ref._tvp["_tvp", k, "m"]) == (1.0 if k < 2 else 0.0)
 
 
+@pytest.mark.slow
 def test_bench_plants_prints_every_kind(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("vehiclemodels")
     bp = _load("bench_plants")

@@ -48,6 +48,7 @@ def test_mpc_on_the_papers_centreline_is_finite_and_bounded(tmp_path: Path) -> N
     assert np.min(data["vx"]) > 0.9 * 120 / 3.6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "factor"), [("followable-dlc-80", 5.0)])
 def test_delay_peak_3ts_is_clearly_worse_than_ts(name: str, factor: float) -> None:
     """The paper's Section III: mean tracking error at Gaussian peak 3 Ts vs peak Ts."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
@@ -13,6 +14,7 @@ SCEN = Path(__file__).resolve().parents[2] / "scenarios" / "paper-dlc-120.yaml"
 RUN_ONLY = {"bus", "complete", "faults", "relaxations", "deadline_misses"}
 
 
+@pytest.mark.slow
 def test_replay_reproduces_the_runs_metrics(tmp_path: Path) -> None:
     runner = CliRunner()
     run_dir = tmp_path / "run"

@@ -21,6 +21,7 @@ def _te(name: str, **ov: object) -> float:
     return float(m["mean"])
 
 
+@pytest.mark.slow
 def test_no_delay_no_cost() -> None:
     """With zero delay UM-AMPC's mean tracking error is within 5 % of AMPC's."""
     for name in ("paper-dlc-120-nodelay", "followable-dlc-80"):
@@ -29,6 +30,7 @@ def test_no_delay_no_cost() -> None:
         assert abs(um - am) <= 0.05 * am, name
 
 
+@pytest.mark.slow
 def test_um_ampc_beats_mpc_and_ampc_under_random_delay() -> None:
     ov = {"delay.kind": "gaussian", "delay.peak_ts": 3}
     te = {
@@ -40,6 +42,7 @@ def test_um_ampc_beats_mpc_and_ampc_under_random_delay() -> None:
     assert te["um-ampc"] < 0.5 * te["ampc"] < 0.5 * te["mpc"]
 
 
+@pytest.mark.slow
 def test_delay_knowledge_comes_only_from_sbw_reports(monkeypatch: pytest.MonkeyPatch) -> None:
     """Withhold the SBW's reports: UM-AMPC then knows no delay and acts exactly like AMPC
     (the gateway's drawn delays are never an input of the controller)."""

@@ -161,6 +161,7 @@ def test_followable_is_smooth_and_derivatives_match(follow80: Iso3888Followable)
     assert float(follow80.y(121.0)) == pytest.approx(0.385, abs=0.02)
 
 
+@pytest.mark.slow
 def test_followable_is_deterministic_and_cached() -> None:
     from hilbench.track.iso3888 import _followable_fit
 

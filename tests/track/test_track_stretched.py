@@ -11,6 +11,7 @@ from hilbench.track.iso3888 import Iso3888Layout
 from hilbench.track.stretched import StretchedLaneChange
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kmh", [80.0, 120.0])
 def test_stretched_path_is_within_both_limits(kmh: float) -> None:
     v = kmh / 3.6
@@ -33,6 +34,7 @@ def test_stretched_path_is_within_both_limits(kmh: float) -> None:
     assert s["2"].x1 - s["2"].x0 > 13.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mu", [0.3, 1.0])
 @pytest.mark.parametrize("kmh", [40.0, 80.0, 120.0])
 def test_followable_path_for_any_speed_and_mu_keeps_a_y_within_the_margin(

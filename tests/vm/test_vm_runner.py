@@ -107,30 +107,36 @@ def boot() -> Iterator[BootResult]:
             runs.rmdir()
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_exit_code_of_the_guest_command_comes_back(boot: BootResult) -> None:
     assert boot.returncode == EXIT_CODE, boot.stderr
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_vcan_interfaces_exist_and_are_up(boot: BootResult) -> None:
     links = {line.split()[0]: line for line in boot.stdout.splitlines() if line.startswith("vcan")}
     assert set(links) == {"vcan0", "vcan1"}, boot.stdout
     assert all("UP" in line for line in links.values())
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_guest_has_no_network_device_but_lo_and_vcan(boot: BootResult) -> None:
     netdevs = [line.split()[1:] for line in boot.stdout.splitlines() if line.startswith("netdevs")]
     assert netdevs, boot.stdout
     assert sorted(netdevs[0]) == ["lo", "vcan0", "vcan1"]
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_python_can_round_trip_on_vcan_in_the_guest(boot: BootResult) -> None:
     assert "pycan 123#deadbeef" in boot.stdout.splitlines(), boot.stdout + boot.stderr
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_file_written_in_the_guest_appears_in_the_repo(boot: BootResult) -> None:
     assert boot.out_file.read_text(encoding="utf-8").strip() == boot.token
 
 
+@pytest.mark.slow  # shares one VM boot (1-2 min under TCG)
 def test_guest_stderr_streams_separately_with_a_timing_summary(boot: BootResult) -> None:
     assert "guest-stderr-marker" in boot.stderr
     assert "guest-stderr-marker" not in boot.stdout
