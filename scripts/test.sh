@@ -60,9 +60,11 @@ if [ -e /sys/class/net/vcan0 ]; then
 else
     before=$fail
     if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
+        # pure-Python kernels in the VM: numba would compile them inside a software-emulated
+        # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
         tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
-            .venv/bin/python -m pytest -q -p no:cacheprovider --timeout 900 -m vcan \
-            tests/vcan tests/nodes
+            env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
+            --timeout 900 -m vcan tests/vcan tests/nodes
         rc=$?
         if [ $rc -eq 3 ] && [ "${CI:-}" != "true" ]; then
             echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"
