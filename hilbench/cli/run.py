@@ -23,11 +23,52 @@ from hilbench.cli.common import (
     seed_and_sets,
 )
 from hilbench.cli.live import live_view
-from hilbench.cli.node import ChannelOpt, InterfaceOpt, check_channel
+from hilbench.cli.node import ChannelOpt, check_channel
 from hilbench.cli.outdir import default_out, run_name, staged
 from hilbench.cli.sim import metrics_table
+from hilbench.errors import ConfigError
 
-__all__ = ["run"]
+__all__ = ["parse_bus_kwargs", "run"]
+
+RunInterfaceOpt = Annotated[
+    str,
+    typer.Option(
+        "--interface",
+        "-i",
+        help="auto, virtual, socketcan, udp-netns, or any python-can interface where the "
+        "hardware is real (pcan, kvaser, vector, slcan, gs_usb, ...: realtime only, "
+        "--bus-kwargs go to can.Bus).",
+    ),
+]
+
+
+def parse_bus_kwargs(items: list[str] | None) -> dict[str, object]:
+    """``--bus-kwargs KEY=VALUE`` (repeatable; VALUE read as JSON if it parses, else a
+    string) or one JSON object; a bad item is a ConfigError naming it."""
+    out: dict[str, object] = {}
+    for item in items or []:
+        text = item.strip()
+        if text.startswith("{"):
+            try:
+                obj = json.loads(text)
+            except ValueError as exc:
+                raise ConfigError(
+                    f"--bus-kwargs: expected a JSON object, got {item!r} ({exc})"
+                ) from None
+            if not isinstance(obj, dict):
+                raise ConfigError(f"--bus-kwargs: expected a JSON object, got {item!r}")
+            out.update(obj)
+            continue
+        key, sep, raw = text.partition("=")
+        if not sep or not key.strip().isidentifier():
+            raise ConfigError(
+                f"--bus-kwargs: expected KEY=VALUE (e.g. bitrate=500000), got {item!r}"
+            )
+        try:
+            out[key.strip()] = json.loads(raw)
+        except ValueError:
+            out[key.strip()] = raw
+    return out
 
 
 @guarded
@@ -37,8 +78,29 @@ def run(
     out: OutOpt = None,
     seed: SeedOpt = None,
     set_: SetOpt = None,
-    interface: InterfaceOpt = "auto",
+    interface: RunInterfaceOpt = "auto",
     channel: ChannelOpt = "vcan0",
+    external: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--external",
+            metavar="NODE",
+            help="Leave NODE (vcu) to another process or device on the bus: the bench runs "
+            "gateway, SBW/plant and recorder and waits for the VCU's HB_VCU. Realtime: any "
+            "VCU, a real ECU too; lockstep: only a software VCU that follows CLK_Tick and "
+            "answers CLK_Ack_VCU (a real ECU cannot follow lockstep ticks). Contract: "
+            "docs/can.md, 'External VCU'; example: examples/external_vcu.py.",
+        ),
+    ] = None,
+    bus_kwargs: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--bus-kwargs",
+            metavar="KEY=VALUE",
+            help="Keyword arguments for can.Bus of a python-can hardware interface "
+            "(repeatable, or one JSON object), e.g. bitrate=500000 data_bitrate=2000000.",
+        ),
+    ] = None,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
     force: ForceOpt = False,
@@ -55,19 +117,27 @@ def run(
 ) -> None:
     """Run SCENARIO on the bench: VCU, gateway and SBW/plant nodes over CAN.
 
+    With --external vcu the VCU is yours (another process or an ECU on the bus); metrics.json
+    then has an external_vcu block (answered and missed periods).
+
     Writes bus.log (candump -L), trace.csv, metrics.json and scenario.yaml. Without vcan0 the
     bench falls back to python-can's in-process virtual bus and says so.  On a terminal a live
     view (simulated time, speed, lateral error, delays, latch overwrites, frame rates, deadline
     misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """
+    from hilbench.bus.bridge import is_python_can_interface
     from hilbench.nodes import resolve_interface, run_bench
     from hilbench.nodes.launcher import preflight
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import build_codec
     from hilbench.tools.live import LiveMonitor
 
-    check_channel(channel)
+    kwargs = parse_bus_kwargs(bus_kwargs)
+    if not is_python_can_interface(interface):
+        check_channel(channel)  # a hardware channel (PCAN_USBBUS1, /dev/ttyACM0) is its own
     sets = parse_sets(set_)
+    if external:
+        sets = {**sets, "bus.external": list(external)}
     scn = load_scenario(scenario, overrides=seed_and_sets(seed, sets))
     iface = scn.bus.interface if interface == "auto" else interface
     out_dir = (
@@ -92,8 +162,14 @@ def run(
             console.print(f"[green]bus:[/] {why}", highlight=False)
 
     iface = resolve_interface(iface, channel, announce)
+    if scn.bus.external and iface == "virtual":
+        raise ConfigError(
+            f"--external {','.join(scn.bus.external)}: the virtual bus is in-process and no "
+            "other process can join it; use -i socketcan (vcan0), udp-netns or a python-can "
+            "hardware interface"
+        )
     base_dir = scenario.parent
-    preflight(scn, iface, channel, base_dir)
+    preflight(scn, iface, channel, base_dir, kwargs)
     with staged(out_dir, force=force, in_place=True) as stage:  # watch follows its bus.log
         bench = partial(
             run_bench,
@@ -104,6 +180,7 @@ def run(
             channel=channel,
             set_by=sets,
             ready_timeout_s=ready_timeout,
+            bus_kwargs=kwargs,
         )
         if not show:
             res = bench(announce=announce)

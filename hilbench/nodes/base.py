@@ -256,22 +256,29 @@ class Node:
             self.stats.crc_errors += 1
 
     def wait_for(
-        self, accept: Callable[[BusMessage], bool], handle: Callable[[Received], None], what: str
+        self,
+        accept: Callable[[BusMessage], bool],
+        handle: Callable[[Received], None],
+        what: str,
+        *,
+        timeout_s: float | None = None,
+        hint: str = "",
     ) -> BusMessage:
         """Process frames with ``handle`` until a clock frame satisfies ``accept``; return it.
 
         A CLK_* frame is only a candidate when its CRC is good and its alive counter
         plausible (its stream's guard); accepting it moves the guard.  Other frames go to
-        ``handle``.  Raises NodeError naming ``what`` after ``timeout_s`` without progress,
-        or when the run is stopped.
+        ``handle``.  Raises NodeError naming ``what`` (and ``hint``) after ``timeout_s``
+        (default: the node's) without progress, or when the run is stopped.
         """
-        deadline = time.monotonic() + self.timeout_s
+        limit = self.timeout_s if timeout_s is None else timeout_s
+        deadline = time.monotonic() + limit
         while True:
             if self.stop_event.is_set():
                 raise NodeError(f"{self.node_id.name}: stopped while waiting for {what}")
             left = deadline - time.monotonic()
             if left <= 0:
-                raise NodeError(f"{self.node_id.name}: no {what} within {self.timeout_s:g} s")
+                raise NodeError(f"{self.node_id.name}: no {what} within {limit:g} s{hint}")
             rx = self.recv(min(left, 0.2))
             if rx is None or rx.msg is None:
                 continue

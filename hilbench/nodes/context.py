@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +15,7 @@ __all__ = [
     "Outcome",
     "Progress",
     "Sidecar",
+    "bench_roles",
 ]
 
 ROLES = ("recorder", "vcu", "gateway", "plant")
@@ -23,6 +24,11 @@ STOP_ORDER = (("vcu", "gateway"), ("plant",), ("recorder",))
 STOP_GRACE_S = 2.0
 """How long a node gets to stop after SIGTERM (or its stop event) before SIGKILL, s."""
 Progress = Callable[[int, int], None]
+
+
+def bench_roles(external: Sequence[str] = ()) -> tuple[str, ...]:
+    """The roles the bench starts itself: :data:`ROLES` minus the ``external`` ones."""
+    return tuple(r for r in ROLES if r not in external)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from typing import Any
 
 from hilbench.bus.codec import Codec
 from hilbench.metrics import write_metrics_json
+from hilbench.nodes.external import external_report
 from hilbench.realtime.attribution import Miss, attribute
 from hilbench.realtime.probe import ProbeReport
 from hilbench.replay.decode import LogDecoder, read_vcu_csv
@@ -104,11 +105,15 @@ def finalize_run(
     failure: str | None = None,
     probe: ProbeReport | None = None,
     calibration: dict[str, object] | None = None,
+    bridge: dict[str, object] | None = None,
 ) -> dict[str, object]:
     """Decode ``out_dir/bus.log`` into trace.csv and metrics.json; return the metrics.
 
     ``failure`` (None for a run that ended with the plant's STOP) marks the metrics as
-    partial: ``"complete": false`` and the reason.
+    partial: ``"complete": false`` and the reason.  An external VCU (``bus.external``) gets
+    the ``external_vcu`` block from the log (:func:`~hilbench.nodes.external.external_report`);
+    ``bridge`` (a python-can interface's :class:`~hilbench.bus.bridge.BusBridge`) goes to
+    ``bus.bridge``.
     """
     result, _ = decode_run(
         out_dir / "bus.log",
@@ -126,6 +131,10 @@ def finalize_run(
     assert isinstance(bus, dict)
     bus["interface"] = interface
     bus["clock"] = scn.clock.mode
+    if bridge is not None:
+        bus["bridge"] = bridge
+    if "vcu" in scn.bus.external:
+        result["external_vcu"] = external_report(out_dir / "bus.log", scn, codec=codec)
     nodes = {}
     for role, s in sorted(node_stats.items()):
         keep = dict(s)

@@ -37,7 +37,13 @@ from hilbench.scenario.model import Scenario
 from hilbench.sim.cores import Forward, GatewayDecision
 from hilbench.sim.runner import build_gateway
 
-__all__ = ["GatewayNode", "diag_messages"]
+__all__ = ["EXTERNAL_HINT", "GatewayNode", "diag_messages"]
+
+#: The end of a timeout message about the external VCU: where its contract is.
+EXTERNAL_HINT = (
+    " (bus.external_timeout_s; an external VCU must answer every CLK_Tick SAMPLE with "
+    "VCU_TargetAngle then CLK_Ack_VCU: docs/can.md, 'External VCU')"
+)
 
 
 def diag_messages(decision: GatewayDecision) -> list[GwDiag]:
@@ -62,6 +68,7 @@ class GatewayNode(Node):
         self._seq_ref = 0
         self._t_ref = 0.0
         self._realtime = False
+        self.external_vcu = "vcu" in scenario.bus.external
         self.release_error = QuantileSketch()
         """Realtime: actual minus intended release time, wall seconds (>= 0 mostly)."""
 
@@ -102,7 +109,17 @@ class GatewayNode(Node):
         def vcu_start(m: BusMessage) -> bool:
             return clock_frame(m, ClockAck, tick=0, phases=(TickPhase.START,), node=NodeId.VCU)
 
-        self.wait_for(vcu_start, self.handle, "the VCU's START acknowledgement")
+        if self.external_vcu:
+            b = self.scn.bus  # the plant first waits for the external VCU to show up
+            self.wait_for(
+                vcu_start,
+                self.handle,
+                "START acknowledgement (CLK_Ack_VCU, phase START) from the external VCU",
+                timeout_s=b.external_start_s + b.external_timeout_s + self.timeout_s,
+                hint=EXTERNAL_HINT,
+            )
+        else:
+            self.wait_for(vcu_start, self.handle, "the VCU's START acknowledgement")
         self.send(ClockAck(node=NodeId.GW, tick=0, phase=TickPhase.START))
         self.state = NodeState.RUNNING
         k = 0
@@ -113,7 +130,16 @@ class GatewayNode(Node):
                     m, ClockAck, tick=k, phases=(TickPhase.SAMPLE,), node=NodeId.VCU
                 ) or clock_frame(m, ClockTick, tick=k, phases=(TickPhase.STOP,))
 
-            msg = self.wait_for(turn, self.handle, f"CLK_Ack {k} from the VCU")
+            if self.external_vcu:
+                msg = self.wait_for(
+                    turn,
+                    self.handle,
+                    f"CLK_Ack_VCU for tick {k} from the external VCU",
+                    timeout_s=self.scn.bus.external_timeout_s,
+                    hint=EXTERNAL_HINT,
+                )
+            else:
+                msg = self.wait_for(turn, self.handle, f"CLK_Ack {k} from the VCU")
             if isinstance(msg, ClockTick):
                 return
             for d in self._diag:
@@ -165,7 +191,7 @@ class GatewayNode(Node):
                 elif isinstance(msg, VcuTargetAngle):
                     last_cmd = time.monotonic()
                     self.handle(rx)
-            if time.monotonic() - last_cmd > self.timeout_s:
+            if not self.external_vcu and time.monotonic() - last_cmd > self.timeout_s:
                 raise NodeError(f"GW: no command from the VCU within {self.timeout_s:g} s")
             if now - last_hb > 0.5:
                 last_hb = now

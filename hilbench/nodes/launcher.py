@@ -33,6 +33,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import can
+from can.bus import CanProtocol
+
+from hilbench.bus.bridge import BusBridge, is_python_can_interface, open_python_can
 from hilbench.bus.codec import Codec
 from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
 from hilbench.bus.netns import netns_available
@@ -48,6 +52,7 @@ from hilbench.nodes.context import (
     Outcome,
     Progress,
     Sidecar,
+    bench_roles,
 )
 from hilbench.nodes.finalize import finalize_run
 from hilbench.nodes.gateway import GatewayNode
@@ -166,13 +171,32 @@ def node_stats(node: Node) -> dict[str, Any]:
     return out
 
 
-def preflight(scn: Scenario, iface: str, channel: str, base_dir: Path | None) -> Codec:
+def preflight(
+    scn: Scenario,
+    iface: str,
+    channel: str,
+    base_dir: Path | None,
+    bus_kwargs: Mapping[str, Any] | None = None,
+) -> Codec:
     """Check everything a run needs before anything is written; the run's codec."""
-    if iface not in INTERFACES:
-        raise ConfigError(f"bus.interface: expected auto, {', '.join(INTERFACES)}, got {iface!r}")
+    hardware = is_python_can_interface(iface)
+    if iface not in INTERFACES and not hardware:
+        open_python_can(iface, channel, {})  # raises the one line naming what is expected
+    if hardware and scn.clock.mode == "lockstep":
+        raise ConfigError(
+            f"clock.mode lockstep: interface {iface} is a real bus, and a real ECU cannot "
+            "follow lockstep ticks; run it in realtime (--set clock.mode=realtime)"
+        )
+    if bus_kwargs and not hardware:
+        raise ConfigError(
+            f"--bus-kwargs: only for a python-can hardware interface (pcan, kvaser, ...), "
+            f"not {iface}"
+        )
     codec = build_codec(scn, base_dir=base_dir)
     build_bench(scn, base_dir=base_dir, codec=codec).sbw.plant.close()  # checked, not kept
-    if iface == "socketcan":
+    if hardware:
+        open_python_can(iface, channel, dict(bus_kwargs or {})).shutdown()
+    elif iface == "socketcan":
         open_bus("socketcan", channel).shutdown()
     elif iface == "udp-netns":
         ok, why = netns_available()
@@ -196,6 +220,7 @@ def run_bench(
     hang_s: float = 1.0,
     set_by: Mapping[str, object] | None = None,
     ready_stall_s: float = READY_STALL_S,
+    bus_kwargs: Mapping[str, Any] | None = None,
 ) -> BenchResult:
     """Run ``scn`` over a CAN bus and write ``out_dir`` (bus.log, trace.csv, metrics.json, ...).
 
@@ -203,13 +228,19 @@ def run_bench(
     whose CPU time stands still for ``ready_stall_s`` fails the start (nodes/readiness.py).
 
     ``sidecar`` (tests, tools) is entered once every node is up and before the run starts,
-    and left when it ends.  Raises ConfigError/BusError before writing anything for bad
+    and left when it ends.  ``scn.bus.external`` names nodes the bench does not start
+    (docs/can.md, "External VCU"); on ``virtual`` the bench's channel is then bridged to
+    python-can's own ``virtual`` channel ``channel``, which another thread of this process
+    (a test, a notebook) joins with plain python-can.  A python-can hardware interface
+    (``pcan``, ...; ``bus_kwargs`` go to ``can.Bus``) runs the nodes as threads bridged to
+    that one bus (hilbench.bus.bridge).  Raises ConfigError/BusError before writing anything for bad
     input, NodeError (after writing partial metrics) when a node fails, KeyboardInterrupt
     (likewise) on Ctrl-C.
     """
     t_start = time.monotonic()
     iface = resolve_interface(interface, channel, announce)
-    codec = preflight(scn, iface, channel, base_dir)
+    codec = preflight(scn, iface, channel, base_dir, bus_kwargs)
+    roles = bench_roles(scn.bus.external)
     calibration: dict[str, object] | None = None
     if scn.clock.mode == "realtime" and scn.clock.dilation == "auto":
         scn, calibration = _resolve_auto_dilation(scn, base_dir, announce)
@@ -218,14 +249,28 @@ def run_bench(
     outcome = Outcome()
     probe = _probe_for(scn, out_dir)
     sidecar = _with_probe(probe, sidecar)
-    if iface == "virtual":
+    bridge: BusBridge | None = None
+    if iface == "virtual" or is_python_can_interface(iface):
         chan = f"hilbench-{os.getpid()}-{next(_RUN_IDS)}"
         watch = ReadyWatch(
-            dict.fromkeys(ROLES, time.process_time),
+            dict.fromkeys(roles, time.process_time),
             timeout_s=ready_timeout_s,
             stall_s=ready_stall_s,
         )
-        stats = _run_threads(scn, out_dir, base_dir, chan, progress, watch, sidecar, outcome)
+        outer: can.BusABC | None = None
+        if iface != "virtual":
+            outer = open_python_can(iface, channel, dict(bus_kwargs or {}))
+        elif scn.bus.external:
+            outer = can.Bus(interface="virtual", channel=channel, protocol=CanProtocol.CAN_FD)
+        bridge = BusBridge(outer, chan) if outer is not None else None
+        try:
+            stats = _run_threads(
+                scn, out_dir, base_dir, chan, progress, watch, sidecar, outcome, roles
+            )
+        finally:
+            if bridge is not None:
+                bridge.close()
+        chan = channel if bridge is not None else chan
     else:
         chan = channel
         stats = run_processes(
@@ -239,6 +284,8 @@ def run_bench(
             hang_s,
             outcome,
             ready_stall_s,
+            roles,
+            announce,
         )
     failure = "interrupted (Ctrl-C)" if outcome.interrupted else outcome.failure
     if outcome.started or (out_dir / "bus.log").exists():
@@ -252,6 +299,7 @@ def run_bench(
             failure=failure,
             probe=None if probe is None else probe.report,
             calibration=calibration,
+            bridge=None if bridge is None else bridge.report(),
         )
     else:
         metrics = {}
@@ -316,15 +364,16 @@ def _run_threads(
     watch: ReadyWatch,
     sidecar: Sidecar | None,
     outcome: Outcome,
+    roles: tuple[str, ...] = ROLES,
 ) -> dict[str, dict[str, Any]]:
     go = threading.Event()
-    stops = {r: threading.Event() for r in ROLES}
-    ready = {r: threading.Event() for r in ROLES}
+    stops = {r: threading.Event() for r in roles}
+    ready = {r: threading.Event() for r in roles}
     nodes: dict[str, Node] = {}
     errors: dict[str, BaseException] = {}
     failed = threading.Event()
     with ExitStack() as stack:
-        for role in ROLES:
+        for role in roles:
             bus = open_bus("virtual", chan)
             stack.callback(bus.shutdown)
             extra: dict[str, Any] = {}
@@ -358,7 +407,7 @@ def _run_threads(
         assert isinstance(recorder, Recorder)
         threads = {
             r: threading.Thread(target=target, args=(r,), name=f"hilbench-{r}", daemon=True)
-            for r in ROLES
+            for r in roles
             if r != "recorder"  # a tap of the in-process bus (Recorder.start_tap)
         }
         recorder.start_tap()
@@ -366,7 +415,7 @@ def _run_threads(
         for t in threads.values():
             t.start()
         try:
-            while pending := [r for r in ROLES if not ready[r].is_set()]:
+            while pending := [r for r in roles if not ready[r].is_set()]:
                 if failed.is_set():  # a node raised while starting: reported below
                     break
                 given_up = watch.stalled(pending)

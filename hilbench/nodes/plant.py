@@ -77,6 +77,9 @@ class PlantNode(Node):
         self.periods = 0
         self.run_wall_s = 0.0
         """Wall time from the start of the run to STOP, s."""
+        self.external_vcu = "vcu" in scenario.bus.external
+        self.external_seen: str | None = None
+        """External VCU: the frame that announced it (HB_VCU or VCU_TargetAngle)."""
 
     def finish(self) -> None:
         super().finish()
@@ -135,11 +138,47 @@ class PlantNode(Node):
     def _done(self, k: int) -> bool:
         return k >= self.n_max or self.core.state.x >= self.track.x_end
 
+    def await_external(self) -> None:
+        """External VCU: before START, wait (``bus.external_start_s``) for its first frame.
+
+        Any HB_VCU or VCU_TargetAngle frame with a good CRC announces it; nothing else of the
+        run has been sent yet.  The plant's receive filter is widened for the wait only.
+        """
+        if not self.external_vcu:
+            return
+        names = ("HB_VCU", "VCU_TargetAngle")
+        ids = sorted({self.codec.frame_id(n) for n in (*(self.interest or ()), *names)})
+        self.bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
+        limit = self.scn.bus.external_start_s
+        end = time.monotonic() + limit
+        try:
+            while self.external_seen is None:
+                if self.stop_event.is_set():
+                    raise NodeError("plant: stopped while waiting for the external VCU")
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise NodeError(
+                        f"plant: no external VCU on the bus: neither HB_VCU nor "
+                        f"VCU_TargetAngle within {limit:g} s (bus.external_start_s; start the "
+                        "VCU before or with the bench: docs/can.md, 'External VCU')"
+                    )
+                rx = self.recv(min(left, 0.2))
+                if rx is None or rx.msg is None:
+                    continue
+                name = rx.msg.frame_name()
+                e2e = getattr(rx.msg, "e2e", None)
+                if name in names and (e2e is None or e2e.crc_ok):
+                    self.external_seen = name
+        finally:
+            ids = sorted({self.codec.frame_id(n) for n in self.interest or ()})
+            self.bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
+
     def run_lockstep(self) -> None:
         ts = self.scn.ts_s
         self.ready()
         if not self.go.wait(self.timeout_s):
             raise NodeError("plant: not started (no GO)")
+        self.await_external()
         t_run = time.monotonic()
         self.send(ClockTick(tick=0, phase=TickPhase.START))
 
@@ -149,8 +188,13 @@ class PlantNode(Node):
 
             return accept
 
+        # an external VCU may take bus.external_timeout_s per turn: the gateway's error first
+        gw_s = self.timeout_s + (self.scn.bus.external_timeout_s if self.external_vcu else 0.0)
         self.wait_for(
-            gw_ack(0, TickPhase.START), self.handle, "the gateway's START acknowledgement"
+            gw_ack(0, TickPhase.START),
+            self.handle,
+            "the gateway's START acknowledgement",
+            timeout_s=gw_s,
         )
         self.state = NodeState.RUNNING
         k = 0
@@ -161,7 +205,10 @@ class PlantNode(Node):
                 self._publish_state(k)
                 self.send(ClockTick(tick=k, phase=TickPhase.SAMPLE))
                 self.wait_for(
-                    gw_ack(k, TickPhase.SAMPLE), self.handle, f"CLK_Ack {k} from the gateway"
+                    gw_ack(k, TickPhase.SAMPLE),
+                    self.handle,
+                    f"CLK_Ack {k} from the gateway",
+                    timeout_s=gw_s,
                 )
                 self._report(self.core.advance((k + 1) * ts))
                 k += 1
@@ -179,6 +226,7 @@ class PlantNode(Node):
         self.ready()
         if not self.go.wait(self.timeout_s):
             raise NodeError("plant: not started (no GO)")
+        self.await_external()
         t0 = time.time()
         self._realtime_now = lambda: (time.time() - t0) / dil
         self.send(ClockTick(tick=0, phase=TickPhase.START))

@@ -17,12 +17,13 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from functools import partial
 from pathlib import Path
 from typing import IO, Any
 
+from hilbench.bus.factory import udp_group_for
 from hilbench.bus.netns import netns_exec_prefix, private_netns
 from hilbench.nodes.context import (
     ROLES,
@@ -69,12 +70,23 @@ def run_processes(
     hang_s: float,
     outcome: Outcome,
     ready_stall_s: float = READY_STALL_S,
+    roles: tuple[str, ...] = ROLES,
+    announce: Callable[[str], None] | None = None,
 ) -> dict[str, dict[str, Any]]:
+    """Run the nodes ``roles`` (all but the external ones) as processes; their stats.
+
+    When a role is left out on ``udp-netns``, ``announce`` gets one line saying how another
+    process joins the bench's private network namespace."""
     scenario_file = out_dir / "scenario.yaml"
     procs: dict[str, subprocess.Popen[str]] = {}
     logs: dict[str, IO[str]] = {}
     with _prefix(iface) as prefix, ExitStack() as stack:
-        for role in ROLES:
+        if prefix and announce is not None and set(roles) != set(ROLES):
+            announce(
+                f"external node: join the bench's network namespace with `{' '.join(prefix)} "
+                f"CMD` (python-can udp_multicast, channel {udp_group_for(channel)}, hop_limit 1)"
+            )
+        for role in roles:
             cmd = [
                 *prefix,
                 sys.executable,
@@ -130,7 +142,7 @@ def run_processes(
             outcome.interrupted = True
         _stop_processes(procs, outcome)
     stats: dict[str, dict[str, Any]] = {}
-    for role in ROLES:
+    for role in roles:
         f = out_dir / f"node-{role}.json"
         if f.exists():
             with contextlib.suppress(ValueError):
@@ -148,7 +160,7 @@ def _wait_ready(
     outcome: Outcome,
 ) -> bool:
     """Wait for every node's READY line while they make progress (nodes/readiness.py)."""
-    pending = set(ROLES)
+    pending = set(procs)
     while pending:
         dead = [r for r in pending if procs[r].poll() is not None]
         given_up = watch.stalled(pending) if not dead else None
@@ -256,7 +268,7 @@ def _await_rest(procs: dict[str, subprocess.Popen[str]], out_dir: Path, outcome:
 def _stop_processes(procs: dict[str, subprocess.Popen[str]], outcome: Outcome) -> None:
     """SIGTERM the live nodes in :data:`STOP_ORDER`, SIGKILL what does not stop in time."""
     for group in STOP_ORDER:
-        live = [procs[r] for r in group if procs[r].poll() is None]
+        live = [procs[r] for r in group if r in procs and procs[r].poll() is None]
         for p in live:
             with contextlib.suppress(ProcessLookupError):
                 if process_state(p.pid) in ("T", "t"):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 __all__ = [
     "DEFAULT_NC_S",
@@ -592,6 +592,30 @@ class BusConfig(_Frozen):
 
     interface: Literal["auto", "virtual", "socketcan", "udp-netns"] = "auto"
     channel: str = "vcan0"
+    external: list[Literal["vcu"]] = Field(
+        default_factory=list,
+        description=(
+            "Nodes another process or device provides (hilbench run --external): [vcu] "
+            "starts gateway, SBW/plant and recorder only and leaves the VCU to whatever "
+            "speaks the DBC on the bus (docs/can.md, 'External VCU')."
+        ),
+    )
+    external_start_s: Annotated[float, Field(gt=0, le=3600)] = Field(
+        default=60.0,
+        description=(
+            "External VCU: the longest wall time the plant waits, before START, for its first "
+            "HB_VCU or VCU_TargetAngle frame; then the run fails with one line."
+        ),
+    )
+    external_timeout_s: Annotated[float, Field(gt=0, le=600)] = Field(
+        default=5.0,
+        description=(
+            "External VCU, lockstep: the longest wall time the gateway waits for the "
+            "CLK_Ack_VCU of one tick; then the run stops with an error naming the tick "
+            "(metrics.json complete: false, bus.log kept). Realtime: silence is counted "
+            "as missed periods, never an error."
+        ),
+    )
     dbc_file: str | None = Field(
         default=None,
         description=(
@@ -599,6 +623,13 @@ class BusConfig(_Frozen):
             "the repository's dbc/). null: the repository's dbc/hilbench.dbc."
         ),
     )
+
+    @field_validator("external")
+    @classmethod
+    def _unique_external(cls, v: list[str]) -> list[str]:
+        if len(set(v)) != len(v):
+            raise ValueError(f"expected each node once, got {v}")
+        return v
 
 
 class LossConfig(_Frozen):
