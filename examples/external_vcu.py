@@ -22,7 +22,8 @@ the VCU gives the same numbers as the in-process run (tests/nodes/test_external_
     python examples/external_vcu.py -i socketcan -c vcan0 --path scenarios/paths/motorway-exit.csv
 
 Exit status: 0 after the plant's STOP, 1 when the bench is silent for --timeout seconds or
-the bus fails, 2 for bad arguments.  On exit one JSON line with its counts goes to stdout.
+the bus fails, 2 for bad arguments, 3 after --crash-after (a test of the bench's timeouts).
+On exit one JSON line with its counts goes to stdout.
 """
 
 from __future__ import annotations
@@ -250,6 +251,10 @@ class State:
         self.delta = float(s["VEH_Steering"]["Delta"])
 
 
+class CrashedError(Exception):
+    """--crash-after: the VCU stops here, as a crashed one would (exit 3)."""
+
+
 class ExternalVcu:
     def __init__(self, bus: can.BusABC, wire: Wire, ctl: Stanley, args: argparse.Namespace):
         self.bus, self.wire, self.ctl, self.args = bus, wire, ctl, args
@@ -338,7 +343,7 @@ class ExternalVcu:
             end = time.monotonic() + self.args.timeout
             self.counts["ticks"] += 1
             if self.args.crash_after and self.counts["ticks"] > self.args.crash_after:
-                raise SystemExit(3)  # a VCU that dies mid-run (tests the bench's timeout)
+                raise CrashedError  # a VCU that dies mid-run (tests the bench's timeout)
             if self.fresh is not None:
                 st, self.fresh = self.fresh, None
                 angle = self.compute(st)
@@ -374,7 +379,7 @@ class ExternalVcu:
             if self.fresh is not None:
                 st, self.fresh = self.fresh, None
                 if self.args.crash_after and self.counts["samples"] > self.args.crash_after:
-                    raise SystemExit(3)
+                    raise CrashedError
                 angle = self.compute(st)
                 if self.drop():
                     self.counts["dropped"] += 1
@@ -442,6 +447,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (TimeoutError, can.CanError) as exc:
         sys.stderr.write(f"external_vcu: {exc}\n")
         code = 1
+    except CrashedError:
+        sys.stderr.write(f"external_vcu: stopped after {args.crash_after} (--crash-after)\n")
+        code = 3
     finally:
         bus.shutdown()
         sys.stdout.write(json.dumps(vcu.counts, sort_keys=True) + "\n")
