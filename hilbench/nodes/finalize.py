@@ -134,6 +134,7 @@ def finalize_run(
     if bridge is not None:
         bus["bridge"] = bridge
     if "vcu" in scn.bus.external:
+        result["controller"] = "external"  # the scenario's controller did not run
         result["external_vcu"] = external_report(out_dir / "bus.log", scn, codec=codec)
     nodes = {}
     for role, s in sorted(node_stats.items()):

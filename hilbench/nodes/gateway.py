@@ -39,6 +39,12 @@ from hilbench.sim.runner import build_gateway
 
 __all__ = ["EXTERNAL_HINT", "GatewayNode", "diag_messages"]
 
+#: External VCU: the gateway's wait for START counts from its own READY, the plant's
+#: ``bus.external_start_s`` from GO, after every node is up (which may take minutes on a slow
+#: host); the plant's own limit, not this one, must be what fails a run without a VCU.  The
+#: launcher watches every node meanwhile, so the long bound cannot hang a run.
+_START_SLACK_S = 600.0
+
 #: The end of a timeout message about the external VCU: where its contract is.
 EXTERNAL_HINT = (
     " (bus.external_timeout_s; an external VCU must answer every CLK_Tick SAMPLE with "
@@ -115,7 +121,7 @@ class GatewayNode(Node):
                 vcu_start,
                 self.handle,
                 "START acknowledgement (CLK_Ack_VCU, phase START) from the external VCU",
-                timeout_s=b.external_start_s + b.external_timeout_s + self.timeout_s,
+                timeout_s=b.external_start_s + b.external_timeout_s + _START_SLACK_S,
                 hint=EXTERNAL_HINT,
             )
         else:
@@ -162,7 +168,9 @@ class GatewayNode(Node):
         def stopped(m: BusMessage) -> bool:
             return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
 
-        self.wait_for(started, self.handle, "START from the plant")
+        # the plant first waits (bus.external_start_s) for an external VCU to show up
+        wait = self.scn.bus.external_start_s + _START_SLACK_S if self.external_vcu else 0.0
+        self.wait_for(started, self.handle, "START from the plant", timeout_s=self.timeout_s + wait)
         t0 = time.time()
         dil = self.scn.clock.factor
         self.state = NodeState.RUNNING

@@ -1,0 +1,56 @@
+"""The external VCU on real vcan0 (socketcan): examples/external_vcu.py as its own process
+next to the bench's node processes.  Lockstep: the numbers equal the in-process plugin run of
+the same controller; realtime: the run completes and metrics.json counts the missed periods."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ..nodes.extvcu import (
+    example_args,
+    external_run,
+    plugin_run,
+    process_sidecar,
+    same_numbers,
+    scenario,
+)
+
+DURATION_S = 10.0  # the straight lead-in and the first clothoid of the motorway exit
+EXTERNAL: dict[str, object] = {"bus.external": ["vcu"], "controller.kind": "stanley"}
+
+
+@pytest.mark.timeout(1800)
+def test_vcan0_lockstep_external_vcu_equals_in_process_plugin(tmp_path: Path) -> None:
+    ref = plugin_run(tmp_path / "plugin", duration_s=DURATION_S)
+    got: dict[str, Any] = {}
+    side = process_sidecar(lambda ctx: example_args("socketcan", "vcan0"), got)
+    scn = scenario(duration_s=DURATION_S, extra=EXTERNAL)
+    res = external_run(tmp_path / "ext", "socketcan", "vcan0", side, scn)
+    assert got["code"] == 0, got["stderr"]
+    a: dict[str, Any] = ref.metrics
+    b: dict[str, Any] = res.metrics
+    assert b["complete"] is True and b["bus"]["interface"] == "socketcan"
+    assert a["samples"] == b["samples"] == got["counts"]["commands"] == 500
+    assert same_numbers(a, b) == []
+    assert a["tracking_error_m"]["rms"] == b["tracking_error_m"]["rms"] > 0
+    assert b["external_vcu"]["missed"] == 0
+
+
+@pytest.mark.timeout(1200)
+def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Path) -> None:
+    got: dict[str, Any] = {}
+    args = example_args("socketcan", "vcan0", "--mode", "realtime", "--drop-every", "10")
+    side = process_sidecar(lambda ctx: args, got)
+    scn = scenario("realtime", 6.0, extra=EXTERNAL)
+    res = external_run(tmp_path / "rt", "socketcan", "vcan0", side, scn)
+    assert got["code"] == 0, got["stderr"]
+    m: dict[str, Any] = res.metrics
+    assert m["complete"] is True
+    ext = m["external_vcu"]
+    assert ext["mode"] == "realtime" and ext["samples"] >= 290
+    assert ext["missed"] >= ext["samples"] // 10 - 2
+    assert ext["answered"] + ext["missed"] == ext["samples"]
+    assert ext["answered"] >= ext["samples"] // 2
