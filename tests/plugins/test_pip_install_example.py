@@ -75,12 +75,8 @@ def test_pip_installed_example_runs_by_entry_point_name(tmp_path: Path) -> None:
     metrics = json.loads((work / "sim" / "metrics.json").read_text())
     assert metrics["samples"] == 100 and metrics["solver_failures"] == 0
     assert metrics["tracking_error_m"]["mean"] < 0.5  # it steered along the path
-    _run(
-        [*hb, "compare", "pip-plugin.yaml", "--controllers", "mpc,example-pure-pursuit"]
-        + ["--distributions", "gaussian", "--peaks", "1", "--seeds", "2", "--workers", "1"]
-        + ["--out", "cmp", "--no-svg"],
-        work,
-        env,
-    )
+    compare = ["compare", "pip-plugin.yaml", "--controllers", "mpc,example-pure-pursuit"]
+    compare += ["--distributions", "gaussian", "--peaks", "1", "--seeds", "2", "--workers", "1"]
+    _run([*hb, *compare, "--out", "cmp", "--no-svg"], work, env)
     table = (work / "cmp" / "results.md").read_text()
     assert "example-pure-pursuit" in table
