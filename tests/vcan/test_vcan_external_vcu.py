@@ -19,14 +19,20 @@ from ..nodes.extvcu import (
 )
 
 DURATION_S = 10.0  # the straight lead-in and the first clothoid of the motorway exit
-EXTERNAL: dict[str, object] = {"bus.external": ["vcu"], "controller.kind": "stanley"}
+# the example imports python-can, cantools and numpy and parses the DBC before its first
+# heartbeat: minutes in the software-emulated VM, so the bench waits longer than its 60 s default
+EXTERNAL: dict[str, object] = {
+    "bus.external": ["vcu"],
+    "bus.external_start_s": 900.0,
+    "controller.kind": "stanley",
+}
 
 
 @pytest.mark.timeout(1800)
 def test_vcan0_lockstep_external_vcu_equals_in_process_plugin(tmp_path: Path) -> None:
     ref = plugin_run(tmp_path / "plugin", duration_s=DURATION_S)
     got: dict[str, Any] = {}
-    side = process_sidecar(lambda ctx: example_args("socketcan", "vcan0"), got)
+    side = process_sidecar(lambda ctx: example_args("socketcan", "vcan0", "--timeout", "600"), got)
     scn = scenario(duration_s=DURATION_S, extra=EXTERNAL)
     res = external_run(tmp_path / "ext", "socketcan", "vcan0", side, scn)
     assert got["code"] == 0, got["stderr"]
@@ -42,9 +48,15 @@ def test_vcan0_lockstep_external_vcu_equals_in_process_plugin(tmp_path: Path) ->
 @pytest.mark.timeout(1200)
 def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Path) -> None:
     got: dict[str, Any] = {}
-    args = example_args("socketcan", "vcan0", "--mode", "realtime", "--drop-every", "10")
+    # realtime at dilation 40 (one bench second per 40 wall seconds, as clock.dilation: auto
+    # chooses in this VM, tests/vcan/test_vcan_realtime.py): at dilation 1 the emulated guest
+    # runs the example's python-can + cantools loop ~12x too slowly to answer most periods
+    args = example_args(
+        "socketcan", "vcan0", "--mode", "realtime", "--drop-every", "10", "--dilation", "40"
+    )
+    args += ["--timeout", "600"]
     side = process_sidecar(lambda ctx: args, got)
-    scn = scenario("realtime", 6.0, extra=EXTERNAL)
+    scn = scenario("realtime", 6.0, extra={**EXTERNAL, "clock.dilation": 40.0})
     res = external_run(tmp_path / "rt", "socketcan", "vcan0", side, scn)
     assert got["code"] == 0, got["stderr"]
     m: dict[str, Any] = res.metrics
