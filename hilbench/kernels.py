@@ -61,4 +61,4 @@ def njit(fn: F) -> F:
     (then it is plain Python, slower but the same arithmetic)."""
     if _numba is None:
         return fn
-    return _numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    return _numba.njit(cache=True)(fn)  # type: ignore[no-any-return]

@@ -214,6 +214,8 @@ class Iso3888Centreline:
         """
         if kernels.enabled():
             xs = _as_array(x)
+            if xs.ndim == 1:  # the controller's horizon: no reshapes
+                return ramp_kernel.ramp_reference(xs, self._ramp_table())
             y, heading, curv = ramp_kernel.ramp_reference(xs.reshape(-1), self._ramp_table())
             return y.reshape(xs.shape), heading.reshape(xs.shape), curv.reshape(xs.shape)
         y, dy, ddy = self._derivs(x)
