@@ -156,7 +156,7 @@ def test_a_good_copy_of_the_dbc_works(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("case", "args", "phrase"),
     [
-        ("run -i can0", ["run", "{scn}", "-i", "can0"], "bus.interface: expected auto, virtual"),
+        ("run -i can0", ["run", "{scn}", "-i", "can0"], "interface 'can0': expected auto, virtual"),
         ("run --seed -5", ["run", "{scn}", "--seed", "-5"], "seed: expected an integer >= 0"),
         ("sim --seed -5", ["sim", "{scn}", "--seed", "-5"], "seed: expected an integer >= 0"),
         ("run missing.yaml", ["run", "{dir}/missing.yaml"], "expected an existing scenario"),
