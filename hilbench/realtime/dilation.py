@@ -7,8 +7,12 @@ this process, takes the p99 of each step's thread CPU time per period, and multi
 :data:`SAFETY` (a node also encodes, decodes and sends frames: measured, a node's period costs
 about twice its core's; the rest is margin for a noisy host).  The dilation is the smallest
 value of :data:`LADDER` that keeps ``SAFETY x p99 <= OVERRUN_FRACTION x Ts x dilation`` for the
-most expensive step; a stall probe runs meanwhile, and its figures are reported beside the
-choice (stalls are the host's and are attributed as such, so they do not raise the dilation).
+most expensive step, and also ``NODE_FACTOR x worst`` within it, ``worst`` the dearest single
+period of the calibration *including* its warm-up: a single overrun counts, and a node's first
+periods (a new QP shape, cold caches) are its dearest (measured in the VM: dilation 12 from the
+p99 alone, then one overrun in the run); a stall probe runs meanwhile, and its figures are
+reported beside the choice (stalls are the host's and are attributed as such, so they do not
+raise the dilation).
 """
 
 from __future__ import annotations
@@ -23,9 +27,10 @@ from hilbench.realtime.attribution import OVERRUN_FRACTION
 from hilbench.realtime.probe import StallProbe
 from hilbench.scenario.model import Scenario
 
-__all__ = ["LADDER", "SAFETY", "Calibration", "calibrate", "choose_dilation"]
+__all__ = ["LADDER", "NODE_FACTOR", "SAFETY", "Calibration", "calibrate", "choose_dilation"]
 
 SAFETY = 3.0
+NODE_FACTOR = 2.0  # a node's period against its core's (frames encoded, decoded, sent)
 LADDER = (1, 1.5, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30, 40, 50, 60, 80, 100, 150, 200,
           300, 400, 500, 700, 1000)  # fmt: skip
 WARMUP = 10
@@ -41,6 +46,7 @@ class Calibration:
     gateway_p99_s: float
     dilation: float
     probe_max_gap_ms: float | None
+    worst_s: float = 0.0  # the dearest period of any step, warm-up included
 
     def describe(self, ts_s: float) -> str:
         probe = (
@@ -51,7 +57,8 @@ class Calibration:
         return (
             f"clock.dilation auto: {self.dilation:g} (step p99 over {self.periods} periods: "
             f"controller {self.vcu_p99_s * 1e3:.2f} ms, plant {self.plant_p99_s * 1e3:.2f} ms, "
-            f"gateway {self.gateway_p99_s * 1e3:.2f} ms against Ts {ts_s * 1e3:g} ms{probe})"
+            f"gateway {self.gateway_p99_s * 1e3:.2f} ms, worst {self.worst_s * 1e3:.2f} ms "
+            f"against Ts {ts_s * 1e3:g} ms{probe})"
         )
 
     def as_dict(self) -> dict[str, object]:
@@ -61,14 +68,17 @@ class Calibration:
             "vcu_step_p99_ms": self.vcu_p99_s * 1e3,
             "plant_step_p99_ms": self.plant_p99_s * 1e3,
             "gateway_step_p99_ms": self.gateway_p99_s * 1e3,
+            "worst_step_ms": self.worst_s * 1e3,
             "probe_max_gap_ms": self.probe_max_gap_ms,
             "safety": SAFETY,
+            "node_factor": NODE_FACTOR,
         }
 
 
-def choose_dilation(step_p99_s: float, ts_s: float) -> float:
-    """The smallest ladder value with ``SAFETY x step_p99 <= OVERRUN_FRACTION x Ts x it``."""
-    need = SAFETY * step_p99_s / (OVERRUN_FRACTION * ts_s)
+def choose_dilation(step_p99_s: float, ts_s: float, worst_s: float = 0.0) -> float:
+    """The smallest ladder value with ``SAFETY x step_p99 <= OVERRUN_FRACTION x Ts x it`` and
+    ``NODE_FACTOR x worst <= OVERRUN_FRACTION x Ts x it``."""
+    need = max(SAFETY * step_p99_s, NODE_FACTOR * worst_s) / (OVERRUN_FRACTION * ts_s)
     for value in LADDER:
         if value >= need:
             return float(value)
@@ -102,6 +112,7 @@ def calibrate(
     n = WARMUP + max(30, math.ceil(seconds / ts))
     cost: dict[str, list[float]] = {"vcu": [], "plant": [], "gateway": []}
     probe = StallProbe(probe_dir) if probe_dir is not None else None
+    worst = 0.0
     with (
         contextlib.closing(sbw.plant),  # an FMU plant frees its instance
         probe.running() if probe is not None else contextlib.nullcontext(),
@@ -124,6 +135,7 @@ def calibrate(
                     vcu.on_arrival(a)
                 vcu.on_latch(ev.report)
             c3 = time.thread_time()
+            worst = max(worst, c1 - c0, c2 - c1, c3 - c2)
             if k >= WARMUP:
                 cost["vcu"].append(c1 - c0)
                 cost["gateway"].append(c2 - c1)
@@ -137,6 +149,7 @@ def calibrate(
         vcu_p99_s=p99["vcu"],
         plant_p99_s=p99["plant"],
         gateway_p99_s=p99["gateway"],
-        dilation=choose_dilation(max(p99.values()), ts),
+        dilation=choose_dilation(max(p99.values()), ts, worst),
         probe_max_gap_ms=gap,
+        worst_s=worst,
     )

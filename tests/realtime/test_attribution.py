@@ -13,7 +13,7 @@ from hilbench.realtime.attribution import (
     run_starts,
     stalled_s,
 )
-from hilbench.realtime.dilation import LADDER, SAFETY, choose_dilation
+from hilbench.realtime.dilation import LADDER, NODE_FACTOR, SAFETY, choose_dilation
 
 T0 = 1000.0
 
@@ -160,3 +160,13 @@ def test_a_run_of_misses_breaks_where_an_event_was_on_time() -> None:
     assert run_starts([b, a]) == [b.deadline - b.budget_s, a.deadline - a.budget_s]
     other_node = miss(late=0.03, at=1.02, node="vcu")
     assert run_starts([a, other_node])[1] == other_node.deadline - other_node.budget_s
+
+
+def test_auto_dilation_also_fits_the_worst_period_warm_up_included() -> None:
+    # p99 alone would give 1.5 (3 x 6.1 ms <= 0.9 x 20 ms x 1.5); a 40 ms first period needs
+    # NODE_FACTOR x 40 ms <= 0.9 x 20 ms x d: d >= 4.44, so 5
+    assert choose_dilation(6.1e-3, 20e-3) == 1.5
+    d = choose_dilation(6.1e-3, 20e-3, worst_s=40e-3)
+    assert d == 5.0
+    assert OVERRUN_FRACTION * 20.0 * d >= NODE_FACTOR * 40.0
+    assert choose_dilation(6.1e-3, 20e-3, worst_s=1e-3) == 1.5  # a cheap worst changes nothing
