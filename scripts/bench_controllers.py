@@ -50,13 +50,13 @@ from hilbench.control import predictive as predictive_module
 from hilbench.control import qp as qp_module
 from hilbench.control import step_kernel
 from hilbench.control.base import ControlOutput
-from hilbench.control.horizon import adaptive_horizon
 from hilbench.control.model import continuous_jacobian, discretise
 from hilbench.control.prediction import predict_stacked
 from hilbench.control.predictive import PredictiveController
 from hilbench.control.qp import DenseQp, QpResult
 from hilbench.delay.types import DelayFeedback
 from hilbench.scenario import Scenario, load_scenario
+from hilbench.scenario.controller import adaptive_horizon
 from hilbench.sim.runner import build_bench, max_steps
 from hilbench.vehicle.state import VehicleState
 
@@ -497,7 +497,7 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
         _patched(pm, "continuous_jacobian", timers.wrap(lin, continuous_jacobian)),
         _patched(pm, "discretise", timers.wrap(lin, discretise)),
         _patched(sk, "prepare", timers.wrap(lin, sk.prepare)),
-        _patched(sk, "build_qp_copy", timers.wrap(BUCKETS[5], sk.build_qp_copy)),
+        _patched(sk, "build_qp", timers.wrap(BUCKETS[5], sk.build_qp)),
         _patched(pm, "predict_stacked", timers.wrap("prediction (Eq. 10-12)", predict_stacked)),
         _patched(osqp.OSQP, "update", timers.wrap(BUCKETS[8], osqp_update)),
         _patched(osqp.OSQP, "solve", timers.wrap(BUCKETS[9], osqp_solve)),

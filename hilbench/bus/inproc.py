@@ -5,9 +5,10 @@ the others send -- what python-can's ``VirtualBus`` does, with three differences
 a bench of four nodes in threads of one interpreter (docs/bench-bus.md has the figures):
 
 * **one copy per frame, not per receiver.**  ``VirtualBus`` deep-copies every frame for every
-  receiver (``copy.deepcopy`` of a ``can.Message``: about 7 us each).  Here ``send`` makes one
-  copy (the sender may reuse its object) and every receiver gets that copy: a received frame
-  is read-only by contract, as a frame read from a socket buffer would be for a real node.
+  receiver (``copy.deepcopy`` of a ``can.Message``, the dearest part of a send).  Here
+  ``send`` makes one copy (the sender may reuse its object) and every receiver gets that
+  copy: a received frame is read-only by contract, as a frame read from a socket buffer
+  would be for a real node.
   The bench nodes only read received frames (the gateway forwards a new ``can.Message``).
 * **filters apply at delivery**, as the kernel applies SocketCAN filters: a frame goes into a
   receiver's queue only if it passes that receiver's ``set_filters`` (``VirtualBus`` queues

@@ -2,10 +2,10 @@
 
 from hilbench.control.base import Controller, ControlOutput
 from hilbench.control.delay_estimator import DelayEstimator
-from hilbench.control.horizon import adaptive_horizon
 from hilbench.control.model import ModelParams
 from hilbench.control.predictive import PredictiveController, Strategy
 from hilbench.control.registry import BUILTINS, CONTROLLERS, build_controller, make_controller
+from hilbench.scenario.controller import adaptive_horizon
 
 __all__ = [
     "BUILTINS",

@@ -84,7 +84,7 @@ def expm(m: FloatArray) -> FloatArray:
     T(a) = B0 + a^4 (B1 + a^4 (B2 + a^4 / 12!)) where B_i = sum_j a^j / (4i + j)! (one
     product of the coefficient block with the stacked powers): 6 matrix products instead of
     11.  For the small generators of this model (|A Ts| ~ 0.2) it agrees with scipy's Pade
-    ``expm`` to ~3e-15 relative (tests) and costs ~15 us instead of ~500 us.
+    ``expm`` to ~3e-15 relative (tests) at a small fraction of its cost (docs/benchmarks.md).
     """
     norm = float(np.abs(m).sum(axis=1).max())
     s = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0

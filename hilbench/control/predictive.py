@@ -12,7 +12,7 @@ the horizon (fixed, or Eq. 8 adaptive) and in the input model (delay-free; one f
 uncertain model built from the observed delays).  See docs/modelling.md for the reconstruction.
 
 Speed (docs/benchmarks.md): everything that depends only on the problem shape (Np, Nc, D,
-number of input models) is built once and cached (``_Shape``); a step evaluates the same
+number of input models) is built once and cached (``QpShape``); a step evaluates the same
 floating-point operations in the same order as the straightforward formulation, so OSQP sees
 bit-identical data, but with a few dozen numpy calls instead of a few hundred.
 """
@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -31,27 +31,22 @@ from hilbench import kernels
 from hilbench.control import step_kernel
 from hilbench.control.base import ControlOutput
 from hilbench.control.delay_estimator import DelayEstimator
-from hilbench.control.horizon import adaptive_horizon, horizon_bounds
+from hilbench.control.input_models import DelayModel, input_models
 from hilbench.control.model import (
-    IDX_PSI,
-    IDX_R,
-    IDX_VY,
-    IDX_Y,
-    NX,
     DiscreteModel,
     ModelParams,
     continuous_jacobian,
-    delayed_input_gammas,
     discretise,
 )
 from hilbench.control.prediction import (
     InputModel,
     StackedPrediction,
     predict_stacked,
-    stacked_index,
 )
 from hilbench.control.qp import DaqpQp, DenseQp, QpSolver
+from hilbench.control.qp_shape import QpShape, build_shape, constraint_rows
 from hilbench.delay.types import DelayFeedback
+from hilbench.scenario.controller import adaptive_horizon, horizon_bounds
 from hilbench.scenario.model import ControllerConfig
 from hilbench.track.base import Track
 from hilbench.vehicle.state import VehicleState
@@ -60,7 +55,6 @@ __all__ = ["DelayModel", "PredictiveController", "Strategy"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.intp]
-DelayModel = Literal["none", "fixed", "uncertain"]
 G = 9.81
 
 
@@ -86,36 +80,6 @@ class _Refs:
 
     heading: FloatArray
     y: FloatArray
-
-
-@dataclass(frozen=True, slots=True)
-class _Shape:
-    """Constant arrays of one problem shape (Np, Nc, models M, hard limits on/off).
-
-    Rows of the constraint matrix: du bounds (Nc), u bounds (Nc), slack bounds (2), then L
-    limits (the soft a_y of model 0; with hard limits beta, alpha_f, alpha_r of each model),
-    each as K rows ``cz du - slack <= bound - c0`` and K rows ``cz du + slack >= -bound - c0``
-    at the K constraint points.
-    """
-
-    np_: int
-    nc: int
-    n_soft: int  # 2 K
-    n_hard: int  # 2 K (L - 1)
-    a: FloatArray  # constant entries of the constraint matrix (read-only)
-    lo: FloatArray  # constant entries of the lower bounds (read-only)
-    hi: FloatArray  # constant entries of the upper bounds (read-only)
-    bounds: FloatArray  # (L, 1) limit of each limit row block
-    bounds_flat: FloatArray  # (L,) the same, flat (the compiled step's layout)
-    neg_bounds: FloatArray  # (L, 1) its negation
-    rows_x: IntArray  # (K,) rows of xs at the constraint points (j = pts + 1)
-    rows_u: IntArray  # (K,) rows of us: the input applied after x(j)
-    ix_cost: IntArray  # (Np, 2, 1+Nc) StackedPrediction.take: psi, Y of model 0, j = 1..Np
-    ix_r: IntArray  # (K, M (1+Nc)) StackedPrediction.take: r at the constraint points
-    ix_vy: IntArray  # (K, M (1+Nc)) the same for vy
-    steps: FloatArray  # (Np,) 1, 2, ..., Np
-    qw: FloatArray  # (2 Np,) output weights q_yaw, q_y, q_yaw, ...
-    r_eye: FloatArray  # (Nc, Nc) r_du * I
 
 
 class PredictiveController:
@@ -148,7 +112,7 @@ class PredictiveController:
         self.estimator = DelayEstimator(ts, cfg.delay_estimator)
         self._qps: dict[tuple[int, int, int, int], QpSolver] = {}
         self._pts: dict[int, IntArray] = {}
-        self._shapes: dict[tuple[int, int, int], _Shape] = {}
+        self._shapes: dict[tuple[int, int, int], QpShape] = {}
         self._step_counts: dict[int, FloatArray] = {}
         self._failures = 0
         self._relaxations = 0
@@ -211,64 +175,26 @@ class PredictiveController:
             self._step_counts[n] = steps
         return steps
 
-    def _shape(self, np_: int, nc: int, models: int) -> _Shape:
-        """The cached constants of one problem shape (see ``_Shape``)."""
+    def _shape(self, np_: int, nc: int, models: int) -> QpShape:
+        """The cached constants of one problem shape (see :class:`QpShape`)."""
         key = (np_, nc, models)
         sh = self._shapes.get(key)
-        if sh is not None:
-            return sh
-        cfg = self.cfg
-        pts = self._points(np_)
-        k = pts.size
-        hard = self.strategy.hard_constraints
-        n_lim = 1 + (3 * models if hard else 0)
-        base = 2 * nc + 2
-        rows = base + 2 * k * n_lim
-        a = np.zeros((rows, nc + 2))
-        a[:nc, :nc] = np.eye(nc)
-        a[nc : 2 * nc, :nc] = np.tril(np.ones((nc, nc)))
-        a[2 * nc, nc] = a[2 * nc + 1, nc + 1] = 1.0
-        lo = np.empty(rows)
-        hi = np.empty(rows)
-        lo[:nc] = -self.du_max
-        hi[:nc] = self.du_max
-        lo[2 * nc : base] = 0.0
-        hi[2 * nc] = cfg.slack_max
-        hi[2 * nc + 1] = np.inf
-        for r in range(base, rows, 2 * k):
-            cols = slice(nc, nc + 2) if r == base else slice(nc + 1, nc + 2)
-            a[r : r + k, cols] = -1.0  # a_y: eps and eps_h; state limits: eps_h
-            a[r + k : r + 2 * k, cols] = 1.0
-            lo[r : r + k] = -np.inf
-            hi[r + k : r + 2 * k] = np.inf
-        per_model = [self.beta_max, self.alpha_max, self.alpha_max]
-        bounds = np.array([self.ay_max, *(per_model * (models if hard else 0))])[:, None]
-        qw = np.tile([cfg.q_yaw, cfg.q_y], np_)
-        arrays = [a, lo, hi, bounds, qw]
-        rows_x = tuple(int(j) for j in pts + 1)
-        sh = _Shape(
-            np_=np_,
-            nc=nc,
-            n_soft=2 * k,
-            n_hard=2 * k * (n_lim - 1),
-            a=a,
-            lo=lo,
-            hi=hi,
-            bounds=bounds,
-            bounds_flat=np.ascontiguousarray(bounds[:, 0]),
-            neg_bounds=-bounds,
-            rows_x=np.asarray(pts + 1, dtype=np.intp),
-            ix_cost=stacked_index(np_, nc, models, tuple(range(1, np_ + 1)), (IDX_PSI, IDX_Y), 1),
-            ix_r=stacked_index(np_, nc, models, rows_x, (IDX_R,))[:, 0],
-            ix_vy=stacked_index(np_, nc, models, rows_x, (IDX_VY,))[:, 0],
-            rows_u=np.asarray(np.minimum(pts + 1, np_ - 1), dtype=np.intp),
-            steps=self._steps(np_),
-            qw=qw,
-            r_eye=cfg.r_du_at(self.ts) * np.eye(nc),
-        )
-        for arr in (*arrays, sh.neg_bounds, sh.rows_x, sh.rows_u, sh.r_eye):
-            arr.setflags(write=False)
-        self._shapes[key] = sh
+        if sh is None:
+            cfg = self.cfg
+            sh = build_shape(
+                np_,
+                nc,
+                models,
+                self._points(np_),
+                self._steps(np_),
+                hard=self.strategy.hard_constraints,
+                du_max=self.du_max,
+                slack_max=cfg.slack_max,
+                limits=(self.ay_max, self.beta_max, self.alpha_max),
+                q=(cfg.q_yaw, cfg.q_y),
+                r_du=cfg.r_du_at(self.ts),
+            )
+            self._shapes[key] = sh
         return sh
 
     def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> QpSolver:
@@ -370,57 +296,16 @@ class PredictiveController:
     def _input_models(
         self, model: DiscreteModel, bound: int
     ) -> tuple[InputModel, FloatArray, FloatArray]:
-        """The nominal input model, and the stacked (M, D+1, NX) Gammas and (M, D+1) weights
-        of all models the prediction uses: the nominal one, then (UM-AMPC with hard limits)
-        the one-hot vertices at the smallest and largest age of positive weight."""
-        kind = self.strategy.delay_model
-        if kind == "none":
-            nominal = InputModel(model.bd[None, :], np.ones(1))
-        elif kind == "fixed":
-            nominal = _one_hot(model, self.estimator.median_age())
-        else:
-            w = self.estimator.age_weights(bound)
-            nominal = self._uncertain(model, w)
-            if self.strategy.hard_constraints and bound != 0:
-                nz = np.flatnonzero(w > 0)
-                lo, hi = int(nz[0]), int(nz[-1])
-                ages = [lo] if hi == lo else [lo, hi]
-                gammas = np.zeros((1 + len(ages), bound + 1, NX))
-                weights = np.zeros((1 + len(ages), bound + 1))
-                gammas[0] = nominal.gammas
-                weights[0] = nominal.weights
-                for m, age in enumerate(ages, start=1):
-                    gammas[m, age] = model.bd
-                    weights[m, age] = 1.0
-                return nominal, gammas, weights
-        return nominal, nominal.gammas[None], nominal.weights[None]
-
-    def _uncertain(self, model: DiscreteModel, w: FloatArray) -> InputModel:
-        """Gamma_i for the age weights w (Eq. 13-14): older commands act first in the period.
-
-        The command of age i acts for theta_i = w_i Ts, after the older ones and followed by
-        the younger ones for ``rest_i``: Gamma_i = e^{A rest_i} Gamma(theta_i), both by their
-        truncated Taylor series, evaluated for all ages of positive weight at once (a stack
-        of 6 x 6 products per series term).
-        """
-        if w.max() > 1 - 1e-12:
-            return _one_hot(model, int(w.argmax()), depth=w.size - 1)
-        h = self.cfg.taylor_order
-        ts = self.ts
-        ages: list[int] = []
-        thetas: list[float] = []
-        rests: list[float] = []
-        start = 0.0
-        for i, wi in zip(range(w.size - 1, -1, -1), w.tolist()[::-1], strict=True):
-            theta = wi * ts
-            if theta > 0:
-                ages.append(i)
-                thetas.append(theta)
-                rests.append(ts - start - theta)
-            start += theta
-        gam = np.zeros((w.size, NX))
-        gam[ages] = delayed_input_gammas(model.a, model.b, thetas, rests, h)
-        return InputModel(gam, w)
+        """The step's input models (:func:`~hilbench.control.input_models.input_models`)."""
+        return input_models(
+            self.strategy.delay_model,
+            model,
+            self.estimator,
+            bound,
+            hard=self.strategy.hard_constraints,
+            ts=self.ts,
+            taylor_order=self.cfg.taylor_order,
+        )
 
     def _solve(
         self,
@@ -452,7 +337,7 @@ class PredictiveController:
         if model is None:
             scal = self._scal.copy()
             scal[5], scal[9] = vx, last
-            p, q, rows_a, lo, hi, sc = step_kernel.build_qp_copy(
+            p, q, rows_a, lo, hi, sc = step_kernel.build_qp(
                 ad,
                 cd,
                 gammas,
@@ -499,7 +384,7 @@ class PredictiveController:
         x: FloatArray,
         np_: int,
         nc: int,
-        sh: _Shape,
+        sh: QpShape,
         heading_r: FloatArray,
         y_r: FloatArray,
         vx: float,
@@ -539,50 +424,7 @@ class PredictiveController:
         return min(max(delta, -self.u_max), self.u_max)
 
     def _constraints(
-        self, sp: StackedPrediction, sh: _Shape, vx: float, last: float
+        self, sp: StackedPrediction, sh: QpShape, vx: float, last: float
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Rows of Eq. 18 (order in ``_Shape``): the step's own copies of A, lo and hi.
-
-        Soft lateral acceleration a_y ~ vx r (steady-state kinematics) of the nominal model;
-        state limits beta = vy / vx, alpha_f = u_bar - (vy + lf r) / vx, alpha_r = (lr r - vy)
-        / vx of every model, each evaluated for the constant part and the Nc gradient
-        columns of all models in one array operation.
-        """
-        nc = sh.nc
-        width = 1 + nc
-        bounds = sh.bounds
-        n_lim = bounds.shape[0]
-        k = sh.rows_x.size
-        r_blk = sp.take(sh.ix_r)  # (K, M (1+Nc))
-        lim = np.empty((n_lim, k, width))
-        np.multiply(r_blk[:, :width], vx, out=lim[0])
-        if n_lim > 1:
-            nm = sp.models
-            lf, lr = self.params.lf, self.params.lr
-            vy_blk = sp.take(sh.ix_vy)
-            ub_blk = sp.us[sh.rows_u]
-            per = lim[1:].reshape(nm, 3, k, width)
-            shp = (k, nm, width)
-            per[:, 0] = (vy_blk / vx).reshape(shp).transpose(1, 0, 2)
-            per[:, 1] = (ub_blk - (vy_blk + lf * r_blk) / vx).reshape(shp).transpose(1, 0, 2)
-            per[:, 2] = ((lr * r_blk - vy_blk) / vx).reshape(shp).transpose(1, 0, 2)
-        base = 2 * nc + 2
-        a = sh.a.copy()
-        lo = sh.lo.copy()
-        hi = sh.hi.copy()
-        lo[nc : 2 * nc] = -self.u_max - last
-        hi[nc : 2 * nc] = self.u_max - last
-        a[base:].reshape(n_lim, 2, k, nc + 2)[:, :, :, :nc] = lim[:, None, :, 1:]
-        c0 = lim[:, :, 0]
-        hi[base:].reshape(n_lim, 2, k)[:, 0] = bounds - c0
-        lo[base:].reshape(n_lim, 2, k)[:, 1] = sh.neg_bounds - c0
-        return a, lo, hi
-
-
-def _one_hot(model: DiscreteModel, age: int, depth: int | None = None) -> InputModel:
-    d = age if depth is None else depth
-    g = np.zeros((d + 1, NX))
-    g[age] = model.bd
-    w = np.zeros(d + 1)
-    w[age] = 1.0
-    return InputModel(g, w)
+        """Rows of Eq. 18 (:func:`~hilbench.control.qp_shape.constraint_rows`)."""
+        return constraint_rows(sp, sh, vx, last, self.u_max, self.params.lf, self.params.lr)

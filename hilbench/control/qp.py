@@ -120,9 +120,8 @@ class DaqpQp:
     The default backend (``controller.solver: daqp``): exact active-set solutions, bounded by
     ``controller.daqp.iter_limit`` active-set iterations.  One ``daqp.Model`` workspace per
     problem shape, set up on the first solve; later solves update its data and start from the
-    previous step's active set (DAQP's warm start: the same solution to rounding; on the
-    benchmark recordings a step then needs 1 active-set iteration at the median and 3-11 at
-    p99, against 1-27 and 7-48 cold).
+    previous step's active set (DAQP's warm start: the same solution to rounding, in fewer
+    iterations; the counts measured are in docs/benchmarks.md).
     After a failed solve the next one starts cold.
     """
 

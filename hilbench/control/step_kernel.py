@@ -25,7 +25,6 @@ from hilbench.kernels import njit
 
 __all__ = [
     "build_qp",
-    "build_qp_copy",
     "linearise_discretise",
     "prepare",
     "uncertain_gammas",
@@ -225,17 +224,23 @@ def build_qp(
     rows_x: IntArray,
     rows_u: IntArray,
     bounds: FloatArray,
-    a_out: FloatArray,
-    lo: FloatArray,
-    hi: FloatArray,
-    p_out: FloatArray,
-    q_out: FloatArray,
-    sc_out: FloatArray,
-) -> None:  # pragma: no cover - compiled
-    """The scaled QP of one step, in place: P, q, the constraint rows (``a_out`` holds the
-    shape's constant entries on entry), lo/hi and the Jacobi scaling ``sc_out``.
+    a0: FloatArray,
+    lo0: FloatArray,
+    hi0: FloatArray,
+) -> tuple[
+    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray
+]:  # pragma: no cover - compiled
+    """The scaled QP of one step: (P, q, A, lo, hi, sc), the constraint rows filled in on
+    copies of the shape's constant rows ``a0``, ``lo0``, ``hi0``, and the Jacobi scaling sc.
 
     ``scal`` = (q_yaw, q_y, r_du, rho, hard_penalty, vx, lf, lr, u_max, last)."""
+    nz = nc + 2
+    a_out = a0.copy()
+    lo = lo0.copy()
+    hi = hi0.copy()
+    p_out = np.empty((nz, nz))
+    q_out = np.empty(nz)
+    sc_out = np.empty(nz)
     q_yaw, q_y, r_du, rho, hard_penalty = scal[0], scal[1], scal[2], scal[3], scal[4]
     vx, lf, lr, u_max, last = scal[5], scal[6], scal[7], scal[8], scal[9]
     nm, d1 = weights.shape
@@ -285,7 +290,6 @@ def build_qp(
                 xf[m, j + 1, r] = s0
                 xg[m, j + 1, r] = s1
     # cost: outputs psi, Y of model 0 at j = 1..Np; theta[j, o, l] = G0[j - l]
-    nz = nc + 2
     for i in range(nz):
         q_out[i] = 0.0
         for j in range(nz):
@@ -363,6 +367,7 @@ def build_qp(
             a_out[i, j] *= rn
         lo[i] *= rn
         hi[i] *= rn
+    return p_out, q_out, a_out, lo, hi, sc_out
 
 
 @njit
@@ -459,41 +464,3 @@ def prepare(
     gammas[0, age] = bd
     weights[0, age] = 1.0
     return ad, cd, gammas, weights
-
-
-@njit
-def build_qp_copy(
-    ad: FloatArray,
-    cd: FloatArray,
-    gammas: FloatArray,
-    weights: FloatArray,
-    x0: FloatArray,
-    past: FloatArray,
-    np_: int,
-    nc: int,
-    ref_heading: FloatArray,
-    ref_y: FloatArray,
-    scal: FloatArray,
-    rows_x: IntArray,
-    rows_u: IntArray,
-    bounds: FloatArray,
-    a0: FloatArray,
-    lo0: FloatArray,
-    hi0: FloatArray,
-) -> tuple[
-    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray
-]:  # pragma: no cover - compiled
-    """:func:`build_qp` on fresh copies of the shape's constant rows ``a0``, ``lo0``, ``hi0``;
-    returns (P, q, A, lo, hi, sc)."""
-    nz = nc + 2
-    a_out = a0.copy()
-    lo = lo0.copy()
-    hi = hi0.copy()
-    p_out = np.empty((nz, nz))
-    q_out = np.empty(nz)
-    sc_out = np.empty(nz)
-    build_qp(
-        ad, cd, gammas, weights, x0, past, np_, nc, ref_heading, ref_y, scal, rows_x, rows_u,
-        bounds, a_out, lo, hi, p_out, q_out, sc_out,
-    )  # fmt: skip
-    return p_out, q_out, a_out, lo, hi, sc_out

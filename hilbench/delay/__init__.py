@@ -9,13 +9,11 @@ from hilbench.delay.distributions import (
     GaussianDelay,
     NoDelay,
     RayleighDelay,
-    SamplerFactory,
     TraceDelay,
     UniformDelay,
     load_trace,
-    make_sampler,
-    sampler_kinds,
 )
+from hilbench.delay.factory import SamplerFactory, make_sampler, sampler_kinds
 from hilbench.delay.mailbox import MailboxPolicy, SbwMailbox
 from hilbench.delay.types import ArrivalReport, Command, DelayFeedback, Latch, LatchReport
 

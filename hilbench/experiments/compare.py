@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from hilbench.experiments.executors import Executor, run_tasks
+from hilbench.experiments.executors import Executor, run_rows
 from hilbench.experiments.matrix import CompareMatrix, MatrixRun, expand_matrix
 from hilbench.experiments.results import markdown_table, write_csv, write_json
 from hilbench.experiments.stats import aggregate
@@ -90,13 +89,7 @@ def run_compare(
     ``out_dir`` (representative runs under ``out_dir/runs/``) and return the result."""
     out_dir.mkdir(parents=True, exist_ok=True)
     plan = plan if plan is not None else plan_compare(scenario, matrix, out_dir)
-    records = run_tasks(run_fn, [r.task for r in plan], executor, on_record=on_record)
-    runs: list[dict[str, object]] = []
-    for run, rec in zip(plan, records, strict=True):
-        row = run.labels()
-        rel = None if rec.out_dir is None else os.path.relpath(rec.out_dir, out_dir)
-        row.update(steps=rec.steps, run_dir=rel, metrics=rec.metrics)
-        runs.append(row)
+    runs = run_rows(run_fn, plan, executor, out_dir, on_record=on_record)
     table = aggregate(runs, baseline=matrix.baseline)
     result = CompareResult(str(scenario), matrix, runs, table, out_dir, executor.name, tuple(sets))
     write_json(out_dir / "results.json", result.document())

@@ -19,6 +19,7 @@ import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol, Self
 
@@ -185,3 +186,32 @@ def run_tasks(
         if on_record is not None:
             on_record(rec)
     return [out[i] for i in sorted(out)]
+
+
+class _Labelled(Protocol):
+    """A planned run: its task and the labels of its row (compare's and sweep's runs)."""
+
+    @property
+    def task(self) -> RunTask: ...
+
+    def labels(self) -> dict[str, object]: ...
+
+
+def run_rows(
+    fn: RunFunction,
+    runs: Sequence[_Labelled],
+    executor: Executor,
+    out_dir: Path,
+    *,
+    on_record: Callable[[RunRecord], None] | None = None,
+) -> list[dict[str, object]]:
+    """Run every planned run; one row per run: its labels, ``steps``, ``run_dir`` (relative
+    to ``out_dir``, None when not kept) and ``metrics``, in plan order."""
+    records = run_tasks(fn, [r.task for r in runs], executor, on_record=on_record)
+    rows: list[dict[str, object]] = []
+    for run, rec in zip(runs, records, strict=True):
+        row = run.labels()
+        rel = None if rec.out_dir is None else os.path.relpath(rec.out_dir, out_dir)
+        row.update(steps=rec.steps, run_dir=rel, metrics=rec.metrics)
+        rows.append(row)
+    return rows

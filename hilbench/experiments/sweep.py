@@ -39,7 +39,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from hilbench.errors import ScenarioError
-from hilbench.experiments.executors import Executor, run_tasks
+from hilbench.experiments.executors import Executor, run_rows
 from hilbench.experiments.results import write_csv, write_json
 from hilbench.experiments.tasks import (
     RunFunction,
@@ -336,14 +336,8 @@ def run_sweep(
     (one row per run: index, seed, the parameter values, the key metrics).  ``sets``: the
     command line's ``--set PATH=VALUE`` (already in ``sweep.overrides``), recorded in meta."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    records = run_tasks(run_fn, [r.task for r in runs], executor, on_record=on_record)
+    rows = run_rows(run_fn, runs, executor, out_dir, on_record=on_record)
     params = list(dict.fromkeys(k for r in runs for k in r.params))
-    rows: list[dict[str, object]] = []
-    for run, rec in zip(runs, records, strict=True):
-        row = run.labels()
-        rel = None if rec.out_dir is None else os.path.relpath(rec.out_dir, out_dir)
-        row.update(steps=rec.steps, run_dir=rel, metrics=rec.metrics)
-        rows.append(row)
     scenario = runs[0].task.scenario_path if runs else sweep.scenario
     res = SweepResult(str(sweep_path), scenario, params, rows, out_dir)
     doc: dict[str, object] = {

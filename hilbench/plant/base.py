@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from hilbench.errors import ConfigError, HilbenchError
+from hilbench.errors import HilbenchError
 from hilbench.vehicle.state import VehicleState
 
-__all__ = ["Plant", "PlantError", "Pose", "whole_steps"]
+__all__ = ["Plant", "PlantError", "Pose"]
 
 
 class PlantError(HilbenchError):
@@ -49,13 +48,3 @@ class Plant(Protocol):
     def close(self) -> None:
         """Release what the plant holds (an FMU instance, its unpacked files); idempotent."""
         ...
-
-
-def whole_steps(duration: float, dt: float, who: str) -> int:
-    """``duration`` in plant steps of ``dt``; ConfigError unless a whole number (1e-9 s)."""
-    if not (math.isfinite(duration) and duration >= 0.0):
-        raise ConfigError(f"{who}.advance: duration must be >= 0 s, got {duration}")
-    steps = round(duration / dt)
-    if abs(steps * dt - duration) > 1e-9:
-        raise ConfigError(f"{who}.advance: duration {duration} s is not a multiple of dt {dt} s")
-    return steps

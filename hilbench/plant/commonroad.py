@@ -27,9 +27,10 @@ import math
 from typing import Any
 
 from hilbench.errors import ConfigError
-from hilbench.plant.base import Pose, whole_steps
+from hilbench.plant.base import Pose
 from hilbench.vehicle.params import VehicleParams
 from hilbench.vehicle.state import VehicleState
+from hilbench.vehicle.stepping import FixedStep, whole_steps
 
 __all__ = ["CommonRoadMbPlant", "mb_parameters"]
 
@@ -83,7 +84,7 @@ def mb_parameters(params: VehicleParams) -> Any:
     return p
 
 
-class CommonRoadMbPlant:
+class CommonRoadMbPlant(FixedStep):
     """The multi-body model as a plant: ``advance`` holds the target, RK4 at ``dt``."""
 
     def __init__(self, params: VehicleParams, *, dt: float, pose: Pose) -> None:
@@ -107,14 +108,6 @@ class CommonRoadMbPlant:
         self._target = 0.0
         self._delta_rate = 0.0
         self._state = self._make_state()
-
-    @property
-    def state(self) -> VehicleState:
-        return self._state
-
-    @property
-    def t(self) -> float:
-        return self._steps * self.dt
 
     def _rhs(self, s: list[float], target: float) -> list[float]:
         u_steer = self._wn_steer * (target - s[2])

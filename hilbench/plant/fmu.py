@@ -25,10 +25,11 @@ from pathlib import Path
 from typing import Any
 
 from hilbench.errors import ConfigError
-from hilbench.plant.base import PlantError, Pose, whole_steps
-from hilbench.scenario.load import resolve_scenario_file
+from hilbench.plant.base import PlantError, Pose
+from hilbench.scenario.files import resolve_scenario_file
 from hilbench.scenario.model import FmuVariable, PlantConfig, Scenario
 from hilbench.vehicle.state import VehicleState
+from hilbench.vehicle.stepping import FixedStep, whole_steps
 
 __all__ = ["FMU_EXTRA", "FmuPlant", "check_fmu", "fmu_path"]
 
@@ -156,7 +157,7 @@ def _unpacked(fmpy: Any, path: Path) -> Path:
     return d
 
 
-class FmuPlant:
+class FmuPlant(FixedStep):
     """An FMI 2.0 co-simulation FMU as the plant (see the module docstring)."""
 
     def __init__(self, path: Path, cfg: PlantConfig, *, pose: Pose) -> None:
@@ -201,15 +202,6 @@ class FmuPlant:
             if isinstance(exc, ConfigError):
                 raise
             raise _bad(path, f"an FMU that instantiates and initialises, got: {exc}") from None
-
-    @property
-    def state(self) -> VehicleState:
-        return self._state
-
-    @property
-    def t(self) -> float:
-        """Plant time, s."""
-        return self._t0 + self._steps * self.dt
 
     def advance(self, target_delta: float, duration: float) -> VehicleState:
         steps = whole_steps(duration, self.dt, "FmuPlant")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import warnings
 
+from hilbench.scenario.controller import adaptive_horizon
 from hilbench.scenario.model import Scenario
 
 __all__ = ["MIN_PREVIEW_M", "MIN_PREVIEW_S", "HorizonWarning", "preview_warnings", "warn_preview"]
@@ -32,8 +33,6 @@ def preview_warnings(scn: Scenario, source: str = "<scenario>") -> list[str]:
     A fixed horizon (MPC, delay predictor) is checked as resolved; the adaptive one (AMPC,
     UM-AMPC) on a straight at the scenario's speed and delay peak (0 without a peak).
     """
-    from hilbench.control.horizon import adaptive_horizon  # the control layer imports us
-
     cfg, ts, v = scn.controller, scn.ts_s, scn.vx_mps
     if cfg.kind in ("ampc", "um-ampc"):
         tau = scn.delay.peak(ts) or 0.0

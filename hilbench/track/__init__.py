@@ -1,9 +1,9 @@
 """hilbench.track: reference paths (ISO 3888-2 double lane change, G's tanh path) by name."""
 
 from hilbench.track.base import FloatArray, Section, Track
+from hilbench.track.gated import Gate
 from hilbench.track.iso3888 import (
     DLC_BOUNDARIES,
-    Gate,
     Iso3888Centreline,
     Iso3888Followable,
     Iso3888Layout,

@@ -16,25 +16,21 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
-from scipy import sparse
 
 from hilbench import kernels
-from hilbench.errors import ConfigError, SolverError
+from hilbench.errors import ConfigError
 from hilbench.track import ramp_kernel
-from hilbench.track.base import FloatArray, Section
+from hilbench.track.base import FloatArray, GraphTrack, Section
+from hilbench.track.gated import Gate, GatedFit, UniformQuinticSpline, fit_gated_path, lane_gates
 
 __all__ = [
     "DLC_BOUNDARIES",
-    "Gate",
     "Iso3888Centreline",
     "Iso3888Followable",
     "Iso3888Layout",
-    "UniformQuinticSpline",
 ]
 
 DLC_BOUNDARIES: tuple[float, ...] = (0.0, 12.0, 25.5, 36.5, 49.0, 61.0)
@@ -56,25 +52,6 @@ def smoothstep5(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     dp = 30.0 * s * s * (1.0 - s) ** 2
     ddp = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
     return p, dp, ddp
-
-
-@dataclass(frozen=True, slots=True)
-class Gate:
-    """A cone lane: for ``x0 <= x <= x1`` the vehicle centre must satisfy |y - centre| <= half."""
-
-    name: str
-    x0: float
-    x1: float
-    centre: float
-    half: float
-
-    @property
-    def lo(self) -> float:
-        return self.centre - self.half
-
-    @property
-    def hi(self) -> float:
-        return self.centre + self.half
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,14 +78,7 @@ class Iso3888Layout:
 
     def gates(self) -> tuple[Gate, Gate, Gate]:
         """The three lanes as bounds on the vehicle centre: half = lane width/2 - w/2."""
-        b = DLC_BOUNDARIES
-        (w1, w3, w5), (y1, y3, y5) = self.widths, self.centres
-        half = [(wi - self.vehicle_width) / 2 for wi in (w1, w3, w5)]
-        return (
-            Gate("1", b[0], b[1], y1, half[0]),
-            Gate("3", b[2], b[3], y3, half[1]),
-            Gate("5", b[4], b[5], y5, half[2]),
-        )
+        return lane_gates(DLC_BOUNDARIES, self.widths, self.centres, self.vehicle_width)
 
 
 def _dlc_sections(x_start: float, x_end: float) -> tuple[Section, ...]:
@@ -124,7 +94,7 @@ def _check_lengths(lead_in: float, run_out: float) -> None:
         raise ConfigError(f"run_out: expected a length >= 0 m, got {run_out}")
 
 
-class Iso3888Centreline:
+class Iso3888Centreline(GraphTrack):
     """The centre line of the ISO 3888-2 lanes: the paper's target path.
 
     y = y1 = 0 on the lead-in and section 1, y3 in section 3, y5 in section 5 and the run-out;
@@ -193,20 +163,6 @@ class Iso3888Centreline:
         y = (w[0] @ p + self._ramps[0][2]).reshape(xs.shape)
         return y, (w[1] @ dp).reshape(xs.shape), (w[2] @ ddp).reshape(xs.shape)
 
-    def y(self, x: FloatArray | float) -> FloatArray:
-        """Reference lateral position y_ref(x), m."""
-        return self._derivs(x)[0]
-
-    def heading(self, x: FloatArray | float) -> FloatArray:
-        """Reference heading atan(dy/dx), rad."""
-        return np.arctan(self._derivs(x)[1])
-
-    def curvature(self, x: FloatArray | float) -> FloatArray:
-        """Signed curvature y'' / (1 + y'^2)^1.5, 1/m."""
-        _, dy, ddy = self._derivs(x)
-        out: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
-        return out
-
     def reference(self, x: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(y, heading, curvature) at ``x`` in one evaluation (the controller's lookup).
 
@@ -218,209 +174,7 @@ class Iso3888Centreline:
                 return ramp_kernel.ramp_reference(xs, self._ramp_table())
             y, heading, curv = ramp_kernel.ramp_reference(xs.reshape(-1), self._ramp_table())
             return y.reshape(xs.shape), heading.reshape(xs.shape), curv.reshape(xs.shape)
-        y, dy, ddy = self._derivs(x)
-        curv = ddy / (1.0 + dy * dy) ** 1.5
-        return y, np.arctan(dy), curv
-
-
-# Uniform quintic B-spline: on knot interval i, y(t) = [1 t .. t^5] @ _BSPLINE5 @ c[i:i+6] / 120.
-_BSPLINE5 = (
-    np.array(
-        [
-            [1, 26, 66, 26, 1, 0],
-            [-5, -50, 0, 50, 5, 0],
-            [10, 20, -60, 20, 10, 0],
-            [-10, 20, 0, -20, 10, 0],
-            [5, -20, 30, -20, 5, 0],
-            [-1, 5, -10, 10, -5, 1],
-        ],
-        dtype=np.float64,
-    )
-    / 120.0
-)
-
-
-def _monomials(t: FloatArray, nu: int) -> FloatArray:
-    """Rows d^nu/dt^nu [1, t, ..., t^5] for each t."""
-    out = np.zeros((t.size, 6))
-    for p in range(nu, 6):
-        out[:, p] = math.perm(p, nu) * t ** (p - nu)
-    return out
-
-
-@dataclass(frozen=True)
-class UniformQuinticSpline:
-    """y(x) = sum_j c_j B_j(x), uniform knots x0 + i h (i = 0..n), constant outside [x0, x1].
-
-    ``coef`` has n + 5 entries; the first five are 0 and the last five equal, so the spline
-    joins y = 0 before x0 and y = coef[-1] after x1 with four continuous derivatives.
-    """
-
-    x0: float
-    h: float
-    coef: FloatArray
-
-    @property
-    def n(self) -> int:
-        return int(self.coef.size) - 5
-
-    @property
-    def x1(self) -> float:
-        return self.x0 + self.n * self.h
-
-    def _locate(self, x: FloatArray) -> tuple[FloatArray, npt.NDArray[np.intp]]:
-        u = (np.clip(x, self.x0, self.x1) - self.x0) / self.h
-        i = np.clip(np.floor(u).astype(np.intp), 0, self.n - 1)
-        return u - i, i
-
-    def rows(self, x: FloatArray, nu: int) -> FloatArray:
-        """Dense (len(x), 6) weights of coef[i:i+6] giving d^nu y/dx^nu at x (inside)."""
-        t, _ = self._locate(x)
-        out: FloatArray = _monomials(t, nu) @ _BSPLINE5 / self.h**nu
-        return out
-
-    def design(self, x: FloatArray, nu: int) -> sparse.csr_matrix:
-        """Sparse (len(x), n + 5) matrix A with A @ coef = d^nu y/dx^nu at x in [x0, x1]."""
-        _, i = self._locate(x)
-        cols = i[:, None] + np.arange(6)
-        rows = np.repeat(np.arange(x.size), 6)
-        return sparse.csr_matrix(
-            (self.rows(x, nu).ravel(), (rows, cols.ravel())), shape=(x.size, self.coef.size)
-        )
-
-    def eval(self, x: FloatArray, nu: int = 0) -> FloatArray:
-        """d^nu y/dx^nu at x (any shape), clamped to the constant extension outside."""
-        flat = x.reshape(-1)
-        _, i = self._locate(flat)
-        block = self.coef[i[:, None] + np.arange(6)]
-        val = np.sum(self.rows(flat, nu) * block, axis=1)
-        if nu > 0:
-            val = np.where((flat < self.x0) | (flat > self.x1), 0.0, val)
-        out: FloatArray = val.reshape(x.shape)
-        return out
-
-
-@dataclass(frozen=True)
-class _Fit:
-    spline: UniformQuinticSpline
-    min_ratio: float
-    ratio: float
-
-
-_GUARD_M = 1e-3  # gate guard band for the sampled gate constraints, m
-_HEADROOM = 0.995  # a feasible path asks for at most this share of the limits
-_W_CLOSE = 1e-3  # weight of the closeness term, 1/m^3 (scaled)
-_W_TV = 1.0  # weight of the curvature variation term
-
-
-def _grid(a: float, b: float, step: float) -> FloatArray:
-    n = max(1, math.ceil((b - a) / step - 1e-9))
-    return np.linspace(a, b, n + 1)
-
-
-def _solve(
-    c: FloatArray,
-    a_ub: sparse.csr_matrix,
-    b_ub: FloatArray,
-    a_eq: sparse.csr_matrix,
-    bounds: list[tuple[float | None, float | None]],
-    what: str,
-) -> FloatArray:
-    from scipy.optimize import linprog
-
-    message = ""
-    for method in ("highs-ds", "highs-ipm"):  # dual simplex; interior point if it stalls
-        res = linprog(
-            c,
-            A_ub=a_ub,
-            b_ub=b_ub,
-            A_eq=a_eq,
-            b_eq=np.zeros(a_eq.shape[0]),
-            bounds=bounds,
-            method=method,
-        )
-        if res.status == 0:
-            out: FloatArray = np.asarray(res.x, dtype=np.float64)
-            return out
-        message = f"{message}; {method}: {res.message}" if message else f"{method}: {res.message}"
-    raise SolverError(f"followable DLC path: {what} LP failed ({message})")
-
-
-def fit_gated_path(
-    *,
-    x0: float,
-    x1: float,
-    knot: float,
-    gates: tuple[Gate, ...],
-    target: Callable[[FloatArray], FloatArray],
-    curvature_max: float,
-    curvature_rate_max: float | None,
-) -> _Fit:
-    """The two LPs of :class:`Iso3888Followable` (see there); returns the spline and ratios."""
-    n = max(2, math.ceil((x1 - x0) / knot - 1e-9))
-    base = UniformQuinticSpline(x0, (x1 - x0) / n, np.zeros(n + 5))
-    m = n + 5
-    xc = _grid(x0, x1, base.h / 10)
-    shape_rows = [base.design(xc, 2) / curvature_max]  # |.| <= ratio
-    if curvature_rate_max is not None:
-        shape_rows.append(base.design(xc, 3) / curvature_rate_max)
-    shape = sparse.vstack(shape_rows, format="csr")
-    xg = np.concatenate([_grid(gt.x0, gt.x1, 0.25) for gt in gates])
-    lo = np.concatenate([np.full(_grid(gt.x0, gt.x1, 0.25).size, gt.lo) for gt in gates])
-    hi = np.concatenate([np.full(_grid(gt.x0, gt.x1, 0.25).size, gt.hi) for gt in gates])
-    g0 = base.design(xg, 0)
-    gate_a = sparse.vstack([g0, -g0], format="csr")
-    gate_b = np.concatenate([hi - _GUARD_M, -(lo + _GUARD_M)])
-    eq = sparse.lil_matrix((4, m))
-    for r in range(4):  # the last five coefficients are equal: y constant after x1
-        eq[r, n] = -1.0
-        eq[r, n + 1 + r] = 1.0
-    fixed: list[tuple[float | None, float | None]] = [(0.0, 0.0)] * 5 + [(None, None)] * n
-
-    # 1: least demand ratio s*
-    k = shape.shape[0]
-    ones = sparse.csr_matrix(np.ones((k, 1)))
-    a1 = sparse.vstack(
-        [
-            sparse.hstack([shape, -ones]),
-            sparse.hstack([-shape, -ones]),
-            sparse.hstack([gate_a, sparse.csr_matrix((gate_a.shape[0], 1))]),
-        ],
-        format="csr",
-    )
-    b1 = np.concatenate([np.zeros(2 * k), gate_b])
-    eq1 = sparse.hstack([eq, sparse.csr_matrix((4, 1))], format="csr")
-    z = _solve(np.r_[np.zeros(m), 1.0], a1, b1, eq1, [*fixed, (0.0, None)], "least-demand")
-    min_ratio = float(z[-1])
-    ratio = max(_HEADROOM, 1.01 * min_ratio)
-
-    # 2: least total curvature variation (plus a little closeness to the target) at that ratio
-    xt = _grid(x0, x1, 0.25)
-    dx = float(xt[1] - xt[0])
-    t0, t3 = base.design(xt, 0), base.design(xt, 3)
-    ne = xt.size
-    eye = sparse.identity(ne, format="csr")
-    nil = sparse.csr_matrix((ne, ne))
-    zk = sparse.csr_matrix((2 * k + gate_a.shape[0], 2 * ne))
-    a2 = sparse.vstack(
-        [
-            sparse.hstack([sparse.vstack([shape, -shape, gate_a]), zk]),
-            sparse.hstack([t0, -eye, nil]),
-            sparse.hstack([-t0, -eye, nil]),
-            sparse.hstack([t3, nil, -eye]),
-            sparse.hstack([-t3, nil, -eye]),
-        ],
-        format="csr",
-    )
-    yt = target(xt)
-    b2 = np.concatenate([np.full(2 * k, ratio), gate_b, yt, -yt, np.zeros(2 * ne)])
-    eq2 = sparse.hstack([eq, sparse.csr_matrix((4, 2 * ne))], format="csr")
-    cost = np.r_[np.zeros(m), np.full(ne, _W_CLOSE * dx), np.full(ne, _W_TV * dx)]
-    z = _solve(cost, a2, b2, eq2, [*fixed, *[(0.0, None)] * (2 * ne)], "smoothest")
-    coef = z[:m].copy()
-    coef[:5] = 0.0
-    coef[n:] = coef[n]
-    return _Fit(UniformQuinticSpline(x0, base.h, coef), min_ratio, ratio)
+        return super().reference(x)
 
 
 @functools.lru_cache(maxsize=32)
@@ -431,7 +185,7 @@ def _followable_fit(
     curvature_max: float,
     curvature_rate_max: float | None,
     knot: float,
-) -> _Fit:
+) -> GatedFit:
     """Cached :func:`fit_gated_path` for the DLC (sweeps rebuild the same track often)."""
     centre = Iso3888Centreline(width, span_in, span_out)
     fit = fit_gated_path(

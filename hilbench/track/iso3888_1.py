@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 from hilbench.errors import ConfigError
 from hilbench.track.base import Section
-from hilbench.track.iso3888 import Gate, Iso3888Centreline
+from hilbench.track.gated import Gate, lane_gates
+from hilbench.track.iso3888 import Iso3888Centreline
 
 __all__ = ["ISO3888_1_BOUNDARIES", "Iso3888Part1Centreline", "Iso3888Part1Layout"]
 
@@ -50,14 +51,7 @@ class Iso3888Part1Layout:
 
     def gates(self) -> tuple[Gate, Gate, Gate]:
         """The three lanes as bounds on the vehicle centre: half = lane width/2 - w/2."""
-        b = ISO3888_1_BOUNDARIES
-        (w1, w3, w5), (y1, y3, y5) = self.widths, self.centres
-        half = [(wi - self.vehicle_width) / 2 for wi in (w1, w3, w5)]
-        return (
-            Gate("1", b[0], b[1], y1, half[0]),
-            Gate("3", b[2], b[3], y3, half[1]),
-            Gate("5", b[4], b[5], y5, half[2]),
-        )
+        return lane_gates(ISO3888_1_BOUNDARIES, self.widths, self.centres, self.vehicle_width)
 
     def cones(self) -> tuple[tuple[float, float, float], ...]:
         """(x, y_left, y_right) of each cone pair: start, middle and end of lanes 1, 3, 5."""

@@ -63,26 +63,20 @@ class StretchedLaneChange(Iso3888Centreline):
         self.accel_limit = margin * mu * g
         y1, y3, y5 = self.layout.centres
         b = DLC_BOUNDARIES
-        l2 = max(
-            b[2] - b[1],
-            transition_length(
-                y3 - y1,
+
+        def span(section: float, rise: float) -> float:
+            """The section's length, or the transition's if that needs more."""
+            need = transition_length(
+                rise,
                 speed_mps,
                 self.accel_limit,
                 steer_rate_max=steer_rate_max,
                 wheelbase=wheelbase,
-            ),
-        )
-        l4 = max(
-            b[4] - b[3],
-            transition_length(
-                y5 - y3,
-                speed_mps,
-                self.accel_limit,
-                steer_rate_max=steer_rate_max,
-                wheelbase=wheelbase,
-            ),
-        )
+            )
+            return max(section, need)
+
+        l2 = span(b[2] - b[1], y3 - y1)
+        l4 = span(b[4] - b[3], y5 - y3)
         x = [b[0], b[1]]
         x.append(x[-1] + l2)
         x.append(x[-1] + (b[3] - b[2]))

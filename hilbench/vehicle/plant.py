@@ -32,6 +32,7 @@ from hilbench.vehicle import plant_kernel
 from hilbench.vehicle.params import VehicleParams
 from hilbench.vehicle.state import VehicleState
 from hilbench.vehicle.steering import SteerByWire, ramp
+from hilbench.vehicle.stepping import FixedStep, whole_steps
 from hilbench.vehicle.tyre import StiffnessLaw
 
 __all__ = ["TyreModel", "VehiclePlant"]
@@ -250,7 +251,7 @@ def _make_stepper(plant: VehiclePlant, tyre: TyreModel, load_transfer: bool) -> 
     return integrate
 
 
-class VehiclePlant:
+class VehiclePlant(FixedStep):
     """The vehicle plant: ``advance(target_delta, duration)`` holds the target, integrates RK4.
 
     ``tyre`` ("magic-formula" default, or "linear": Fy = K(Fz) alpha per tyre) and
@@ -311,28 +312,12 @@ class VehiclePlant:
         self.sbw.reset(0.0)
         self._state = self._make_state()
 
-    @property
-    def state(self) -> VehicleState:
-        """The state at the end of the last :meth:`advance` (or at reset)."""
-        return self._state
-
-    @property
-    def t(self) -> float:
-        """Plant time, s."""
-        return self._t0 + self._steps * self.dt
-
     def advance(self, target_delta: float, duration: float) -> VehicleState:
         """Integrate ``duration`` s (a multiple of dt within 1e-9) holding ``target_delta`` (rad).
 
         Returns the state at the end.  ConfigError for a bad duration or a non-finite target.
         """
-        if not (math.isfinite(duration) and duration >= 0.0):
-            raise ConfigError(f"VehiclePlant.advance: duration must be >= 0 s, got {duration}")
-        steps = round(duration / self.dt)
-        if abs(steps * self.dt - duration) > 1e-9:
-            raise ConfigError(
-                f"VehiclePlant.advance: duration {duration} s is not a multiple of dt {self.dt} s"
-            )
+        steps = whole_steps(duration, self.dt, "VehiclePlant")
         target = self.sbw.clamp_target(target_delta)
         if self.ideal_steering:
             self._delta_ideal = target

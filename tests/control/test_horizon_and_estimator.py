@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hilbench.control.delay_estimator import DelayEstimator
-from hilbench.control.horizon import adaptive_horizon
 from hilbench.delay.types import ArrivalReport, DelayFeedback, LatchReport
+from hilbench.scenario.controller import adaptive_horizon
 from hilbench.scenario.model import DelayEstimatorConfig, HorizonConfig
 
 

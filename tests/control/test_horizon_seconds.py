@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from hilbench.control.horizon import adaptive_horizon, horizon_bounds
 from hilbench.errors import ScenarioError
+from hilbench.scenario.controller import adaptive_horizon, horizon_bounds
 from hilbench.scenario.load import load_scenario, scenario_from_text
 from hilbench.scenario.model import ControllerConfig, HorizonConfig
 from hilbench.scenario.preview import HorizonWarning, preview_warnings

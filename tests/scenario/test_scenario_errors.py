@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from hilbench.cli.app import app
 from hilbench.errors import ScenarioError
 from hilbench.scenario import MAX_FILE_BYTES, load_scenario, parse_override, scenario_from_text
-from hilbench.scenario.load import _describe
+from hilbench.scenario.explain import describe
 
 BOMB = (
     "\n".join(
@@ -296,7 +296,7 @@ def test_parse_override_errors() -> None:
 
 def test_missing_required_field_message() -> None:
     # The model has no required field today; the formatter still handles pydantic's 'missing'.
-    field, expected = _describe(
+    field, expected = describe(
         {"type": "missing", "loc": ("delay", "kind"), "msg": "Field required", "input": {}}
     )
     assert field == "delay.kind"

@@ -9,8 +9,9 @@ import pytest
 
 from hilbench.errors import ConfigError, ScenarioError
 from hilbench.scenario.load import SCENARIOS_DIR, dump_scenario, load_scenario, scenario_from_text
+from hilbench.scenario.waypoints import read_waypoints
 from hilbench.track import make_track
-from hilbench.track.waypoints import WaypointTrack, read_waypoints
+from hilbench.track.waypoints import WaypointTrack
 
 
 def _scenario(tmp_path: Path, csv: str, name: str = "p.csv") -> Path:
