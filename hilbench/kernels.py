@@ -6,7 +6,8 @@ readable reference.  Which one runs is decided once per process:
 
 * ``HILBENCH_KERNELS=auto`` (default): compiled when numba imports, reference otherwise;
 * ``HILBENCH_KERNELS=python``: always the reference (a pure-Python install behaves like this);
-* ``HILBENCH_KERNELS=numba``: compiled, and an error when numba is missing.
+* ``HILBENCH_KERNELS=numba``: compiled, and an error when numba is missing
+  (hilbench.settings reads the variable; docs/settings.md).
 
 The plant kernel is the same floating-point operations in the same order as the reference
 (bit-identical states; tests/vehicle/test_plant_kernel.py).  The controller kernel evaluates
@@ -19,20 +20,18 @@ CAN frame's resolution; byte-identical logs hold for one installation (same kern
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 from hilbench.errors import ConfigError
+from hilbench.settings import settings
 
 __all__ = ["ENV", "enabled", "kind", "njit"]
 
 ENV = "HILBENCH_KERNELS"
 F = TypeVar("F", bound=Callable[..., Any])
 
-_choice = os.environ.get(ENV, "auto").strip().lower() or "auto"
-if _choice not in ("auto", "python", "numba"):
-    raise ConfigError(f"{ENV}: expected auto, python or numba, got {_choice!r}")
+_choice = settings().kernels  # a bad value: the one ConfigError line naming HILBENCH_KERNELS
 
 _numba: Any = None
 if _choice != "python":

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from hilbench.errors import InputError
+from hilbench.settings import BOUNDS, settings
 
 __all__ = [
     "DBC_MB",
@@ -48,16 +49,8 @@ class Bound:
 
     @property
     def value(self) -> int:
-        raw = os.environ.get(self.env)
-        if raw is None or not raw.strip():
-            return self.default
-        try:
-            v = int(raw)
-        except ValueError:
-            raise InputError(f"{self.env}: expected a whole number, got {raw!r}") from None
-        if v < 1:
-            raise InputError(f"{self.env}: expected a number >= 1, got {v}")
-        return v
+        """The effective bound (its variable, read by hilbench.settings, or the default)."""
+        return settings().bound(self.env)
 
     def check(self, n: int, where: str, hint: str = "") -> None:
         """InputError when ``n`` exceeds the bound: ``where: N WHAT exceed the bound ...``."""
@@ -71,17 +64,17 @@ class Bound:
 
 
 #: Periods of one run: 3600 s at Ts = 1 ms, the longest run the scenario model allows.
-PERIODS = Bound("periods", 3_600_000, "HILBENCH_MAX_PERIODS")
+PERIODS = Bound("periods", BOUNDS["HILBENCH_MAX_PERIODS"], "HILBENCH_MAX_PERIODS")
 #: Runs of one compare / sweep / tune invocation (a sweep's grid points are counted from its
 #: axes before any point is built).
-RUNS = Bound("runs", 10_000, "HILBENCH_MAX_RUNS")
+RUNS = Bound("runs", BOUNDS["HILBENCH_MAX_RUNS"], "HILBENCH_MAX_RUNS")
 #: Size of a small input file (delay trace, checkpoint, metrics.json, tune.json), MiB: a
 #: 16 MiB trace is ~3 million delays (17 h of commands at 20 ms) and ~0.4 GB parsed.
-FILE_MB = Bound("MiB", 16, "HILBENCH_MAX_FILE_MB")
+FILE_MB = Bound("MiB", BOUNDS["HILBENCH_MAX_FILE_MB"], "HILBENCH_MAX_FILE_MB")
 #: Size of a CAN database (DBC/ARXML/KCD) file, MiB: cantools parses it whole, slowly.
-DBC_MB = Bound("MiB", 8, "HILBENCH_MAX_DBC_MB")
+DBC_MB = Bound("MiB", BOUNDS["HILBENCH_MAX_DBC_MB"], "HILBENCH_MAX_DBC_MB")
 #: Size of a candump log (replay, export, watch), MiB.
-LOG_MB = Bound("MiB", 2048, "HILBENCH_MAX_LOG_MB")
+LOG_MB = Bound("MiB", BOUNDS["HILBENCH_MAX_LOG_MB"], "HILBENCH_MAX_LOG_MB")
 
 _MiB = 1 << 20
 

@@ -7,16 +7,15 @@ the standard library, ``hilbench.errors`` and ``hilbench.resources`` only.  Anyt
 pulls numpy, scipy, cantools, python-can, osqp or pydantic (the scenario model,
 ``hilbench.bus``, ``hilbench.nodes``, ``hilbench.tools``, ``hilbench.experiments``, ...) is
 imported inside the command's body.
-The few values a command *signature* needs from such a package are mirrored here
-(:data:`NODE_ROLES`, :data:`DEFAULT_DBC`, :class:`ExportTarget`); ``tests/cli/test_startup.py``
-checks that they equal the originals and that the import stays light.
+The few values a command *signature* needs from such a package live in the dependency-free
+``hilbench.constants`` (node roles, export formats), which their owners import too;
+``tests/cli/test_startup.py`` checks that the import stays light.
 """
 
 from __future__ import annotations
 
 import sys
 from collections.abc import Callable
-from enum import StrEnum
 from functools import wraps
 from pathlib import Path
 from typing import Annotated, Any, ParamSpec, TypeVar
@@ -31,9 +30,7 @@ from hilbench.resources import DEFAULT_DBC
 
 __all__ = [
     "DEFAULT_DBC",
-    "NODE_ROLES",
     "PLOTS_HINT",
-    "ExportTarget",
     "FlagCommand",
     "ForceOpt",
     "JsonOpt",
@@ -55,24 +52,6 @@ __all__ = [
 
 console = Console()
 err_console = Console(stderr=True)
-
-#: Bench node roles, in start order (mirror of ``hilbench.nodes.context.ROLES``).
-NODE_ROLES: tuple[str, ...] = ("recorder", "vcu", "gateway", "plant")
-
-
-class ExportTarget(StrEnum):
-    """``hilbench export --to`` choices (the values of ``hilbench.tools.export.ExportFormat``,
-    which lives beside cantools and numpy; the command converts by value)."""
-
-    BLF = "blf"
-    ASC = "asc"
-    CSV = "csv"
-    MF4 = "mf4"
-
-    @property
-    def binary(self) -> bool:
-        """True for formats that cannot go to a text stream (stdout)."""
-        return self in (ExportTarget.BLF, ExportTarget.MF4)
 
 
 class LightGroup(TyperGroup):

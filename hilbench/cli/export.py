@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from hilbench.cli.common import DEFAULT_DBC, ExportTarget, QuietOpt, console, err_console, guarded
+from hilbench.cli.common import DEFAULT_DBC, QuietOpt, console, err_console, guarded
+from hilbench.constants import ExportFormat
 from hilbench.errors import InputError
 
 if TYPE_CHECKING:
@@ -23,7 +24,7 @@ LogArg = Annotated[
         help="candump -L log (a run's bus.log); - reads stdin.", show_default=False, metavar="LOG"
     ),
 ]
-ToOpt = Annotated[ExportTarget, typer.Option("--to", "-t", help="Target format.")]
+ToOpt = Annotated[ExportFormat, typer.Option("--to", "-t", help="Target format.")]
 ExportOutOpt = Annotated[
     Path | None,
     typer.Option(
@@ -68,7 +69,7 @@ def _summary(res: ExportResult, log: str) -> str:
 
 def _run(
     log: Path,
-    to: ExportTarget,
+    to: ExportFormat,
     out: Path | None,
     dbc: Path | None,
     decoded: bool,
@@ -76,13 +77,13 @@ def _run(
     quiet: bool,
     label: str,
 ) -> None:
-    from hilbench.tools.export import ExportFormat, export_log
+    from hilbench.tools.export import export_log
     from hilbench.tools.logscan import parse_channel_map
 
     mapping = parse_channel_map(channel_map) if channel_map else None
     to_stdout = out is not None and str(out) == "-"
     target = sys.stdout if to_stdout else out
-    fmt = ExportFormat(to.value)
+    fmt = to
     try:
         res = export_log(log, fmt, target, dbc=dbc, decoded=decoded, channel_map=mapping)
     except InputError as exc:

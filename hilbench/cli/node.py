@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import threading
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from hilbench.cli.common import NODE_ROLES, ScenarioArg, err_console, guarded
+from hilbench.cli.common import ScenarioArg, err_console, guarded
+from hilbench.constants import ROLES
 from hilbench.errors import ConfigError, HilbenchError
 
 __all__ = ["ChannelOpt", "InterfaceOpt", "check_channel", "node"]
@@ -46,9 +45,7 @@ ChannelOpt = Annotated[str, typer.Option("--channel", "-c", help="CAN channel (v
 def node(
     role: Annotated[
         str,
-        typer.Argument(
-            help=f"One of: {', '.join(NODE_ROLES)}.", metavar="ROLE", show_default=False
-        ),
+        typer.Argument(help=f"One of: {', '.join(ROLES)}.", metavar="ROLE", show_default=False),
     ],
     scenario: ScenarioArg,
     *,
@@ -73,8 +70,8 @@ def node(
     Start the vcu, gateway and recorder first; the plant starts the run. Prints READY when its
     bus is open.
     """
-    from hilbench.bus.factory import open_bus
-    from hilbench.nodes.launcher import ROLES, make_node, node_stats, resolve_interface
+    from hilbench.nodes.launcher import resolve_interface
+    from hilbench.nodes.runtime import open_node, run_node
     from hilbench.scenario import load_scenario
 
     if role not in ROLES:
@@ -88,45 +85,20 @@ def node(
             "socketcan / udp-netns for a node of its own"
         )
     out.mkdir(parents=True, exist_ok=True)
-    # the launcher protocol (READY, PROGRESS, GO) and the process set-up (lockstep CPU,
-    # realtime tuning) exactly as the launched node processes do them
-    from hilbench.nodes.affinity import pin_lockstep
-    from hilbench.nodes.process import _progress, _say, _wait_go, tune_realtime
-
-    cpu = pin_lockstep(role) if scn.clock.mode == "lockstep" else None
-    bus = open_bus(iface, channel)
-
-    go = threading.Event()
-    extra: dict[str, Any] = {}
-    if role == "plant":
-        extra["go"] = go
-        extra["progress"] = _progress
-    n = make_node(
+    # the launcher protocol and the node's life exactly as the launched node processes do them
+    n, cpu = open_node(
         role,
         scn,
-        bus,
+        interface=iface,
+        channel=channel,
         out_dir=out,
         base_dir=base_dir or scenario.parent,
-        channel_name=channel,
-        on_ready=lambda: _say("READY", role),
-        **extra,
+        go_from_stdin=launched,
     )
-    if role == "plant":
-        if launched:
-            threading.Thread(target=_wait_go, args=(go,), daemon=True).start()
-        else:
-            go.set()
-    rt = tune_realtime(n, role) if scn.clock.mode == "realtime" else None
     try:
-        n.run()
+        run_node(n, role, out, cpu=cpu)
     except HilbenchError as exc:
         err_console.print(f"[bold red]{role}:[/] {exc}", highlight=False)
         raise typer.Exit(1) from None
     finally:
-        stats = node_stats(n)
-        if cpu is not None:
-            stats["lockstep_cpu"] = cpu
-        if rt is not None:
-            stats["realtime"] = rt
-        (out / f"node-{role}.json").write_text(json.dumps(stats, sort_keys=True), encoding="utf-8")
         n.close()

@@ -7,13 +7,12 @@ from hilbench.nodes.launcher import (
     BenchContext,
     BenchResult,
     Sidecar,
-    make_node,
-    node_stats,
     resolve_interface,
     run_bench,
 )
 from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.recorder import Recorder
+from hilbench.nodes.runtime import make_node, run_node
 from hilbench.nodes.vcu import VcuNode
 
 __all__ = [
@@ -28,7 +27,7 @@ __all__ = [
     "Sidecar",
     "VcuNode",
     "make_node",
-    "node_stats",
     "resolve_interface",
     "run_bench",
+    "run_node",
 ]

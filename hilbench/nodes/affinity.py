@@ -12,8 +12,8 @@ it pays twice:
   microseconds on this VM, ten times per period; on one CPU the run phase went from 5.9-6.1x
   to 8.4-8.6x real time (alternating runs, docs/bench-bus.md).
 
-``HILBENCH_LOCKSTEP_CPU``: ``auto`` (default, the lowest CPU this process may use), a CPU
-number, or ``off``.
+``HILBENCH_LOCKSTEP_CPU`` (hilbench.settings, docs/settings.md): ``auto`` (default, the lowest
+CPU this process may use), a CPU number, or ``off``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import contextlib
 import os
 
 from hilbench.errors import ConfigError
+from hilbench.settings import settings
 
 __all__ = ["LOCKSTEP_CPU_ENV", "lockstep_cpu", "pin_lockstep", "pin_this_thread"]
 
@@ -32,22 +33,20 @@ CPU this process may use), or ``off`` to leave them unpinned."""
 
 def lockstep_cpu() -> int | None:
     """The CPU a lockstep run's nodes share, or None (``off``, or no affinity support)."""
-    want = os.environ.get(LOCKSTEP_CPU_ENV, "auto").strip().lower()
+    want = settings().lockstep_cpu
     if want == "off" or not hasattr(os, "sched_setaffinity"):
         return None
     try:
         allowed = os.sched_getaffinity(0)
-        cpu = min(allowed) if want in ("", "auto") else int(want)
-    except (OSError, ValueError) as exc:
-        raise ConfigError(
-            f"{LOCKSTEP_CPU_ENV}={want!r}: expected 'auto', 'off' or a CPU this process may "
-            f"use ({exc})"
-        ) from exc
+    except OSError as exc:
+        raise ConfigError(f"{LOCKSTEP_CPU_ENV}: cannot read this process's CPUs ({exc})") from exc
+    cpu = min(allowed) if want == "auto" else want
     if cpu not in allowed:
         raise ConfigError(
-            f"{LOCKSTEP_CPU_ENV}={want!r}: expected 'auto', 'off' or a CPU this process may "
-            f"use (allowed: {sorted(allowed)})"
+            f"{LOCKSTEP_CPU_ENV}={str(want)!r}: expected 'auto', 'off' or a CPU this process "
+            f"may use (allowed: {sorted(allowed)})"
         )
+    assert isinstance(cpu, int)
     return cpu
 
 

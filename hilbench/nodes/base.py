@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import gc
 import signal
 import threading
@@ -36,6 +37,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from types import FrameType
+from typing import Any
 
 import can
 
@@ -372,6 +374,26 @@ class Node:
             for name, sk in sorted(self.costs.items())
             if sk.count
         }
+
+    def report_stats(self) -> dict[str, Any]:
+        """What the node reports about itself (node-ROLE.json, metrics.json ``bus.nodes``;
+        compared with bus.log); subclasses add their own keys."""
+        s = self.stats
+        out: dict[str, Any] = {
+            "sent": s.sent,
+            "received": s.received,
+            "foreign": s.foreign,
+            "malformed": s.malformed,
+            "crc_errors": s.crc_errors,
+            "counter_errors": s.counter_errors,
+            "deadline_misses": s.deadline_misses,
+            "sent_by_name": s.by_name,
+        }
+        if self.miss_records:
+            out["miss_records"] = [dataclasses.asdict(m) for m in self.miss_records]
+        if self.costs:
+            out["costs_ms"] = self.costs_ms()
+        return out
 
     def heartbeat(self, state: NodeState | None = None) -> None:
         if state is not None:

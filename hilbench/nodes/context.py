@@ -7,6 +7,8 @@ from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hilbench.constants import ROLES
+
 __all__ = [
     "ROLES",
     "STOP_GRACE_S",
@@ -18,7 +20,6 @@ __all__ = [
     "bench_roles",
 ]
 
-ROLES = ("recorder", "vcu", "gateway", "plant")
 #: Shutdown order: the senders first, the plant (clock master) next, the recorder last.
 STOP_ORDER = (("vcu", "gateway"), ("plant",), ("recorder",))
 STOP_GRACE_S = 2.0

@@ -108,6 +108,17 @@ class GatewayNode(Node):
             out.data = bytearray(apply_flips(bytes(out.data), fwd.plan.flips))
         self.send_frame(out, name="SBW_TargetAngle")
 
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        out["injected"] = self.injected
+        if self.release_error.count:
+            out["release_error_ms"] = {
+                "p50": 1e3 * (self.release_error.quantile(0.5) or 0.0),
+                "p99": 1e3 * (self.release_error.quantile(0.99) or 0.0),
+                "max": 1e3 * (self.release_error.max or 0.0),
+            }
+        return out
+
     def run_lockstep(self) -> None:
         ts = self.scn.ts_s
         self.ready()

@@ -2,9 +2,10 @@
 
 On ``virtual`` the nodes are threads of this process (python-can's virtual bus is in-process);
 on ``socketcan`` and ``udp-netns`` each node is its own process (``python -m
-hilbench.nodes.process ROLE``, the light twin of ``hilbench node``), inside a private network
-namespace for ``udp-netns``.  Start-up is out of band (each node prints
-``READY`` once its bus is open; the plant starts on ``GO``), so the log holds only the run.
+hilbench.nodes.process ROLE``), inside a private network namespace for ``udp-netns``; either
+way a node runs through :func:`~hilbench.nodes.runtime.run_node`.  Start-up is out of band
+(each node prints ``READY`` once its bus is open; the plant starts on ``GO``), so the log
+holds only the run.
 
 Everything a run needs is checked before the run directory is made (interface, DBC, delay
 trace, controller): bad input leaves nothing behind.  Failures during a run (docs/faults.md):
@@ -21,7 +22,6 @@ trace, controller): bad input leaves nothing behind.  Failures during a run (doc
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import itertools
 import os
 import tempfile
@@ -40,9 +40,8 @@ from hilbench.bus.bridge import BusBridge, is_python_can_interface, open_python_
 from hilbench.bus.codec import Codec
 from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
 from hilbench.bus.netns import netns_available
-from hilbench.control.plugin import GuardedController
 from hilbench.errors import BusError, ConfigError, NodeError
-from hilbench.nodes.affinity import lockstep_cpu, pin_this_thread
+from hilbench.nodes.affinity import lockstep_cpu
 from hilbench.nodes.base import Node
 from hilbench.nodes.context import (
     ROLES,
@@ -55,12 +54,10 @@ from hilbench.nodes.context import (
     bench_roles,
 )
 from hilbench.nodes.finalize import finalize_run
-from hilbench.nodes.gateway import GatewayNode
-from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.procs import describe_exit, process_state, run_processes
 from hilbench.nodes.readiness import READY_STALL_S, READY_TIMEOUT_S, ReadyWatch
 from hilbench.nodes.recorder import Recorder
-from hilbench.nodes.vcu import VcuNode
+from hilbench.nodes.runtime import make_node, run_node
 from hilbench.realtime.probe import StallProbe
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.sim.runner import build_bench, build_codec
@@ -71,8 +68,6 @@ __all__ = [
     "BenchResult",
     "Sidecar",
     "describe_exit",
-    "make_node",
-    "node_stats",
     "process_state",
     "resolve_interface",
     "run_bench",
@@ -102,73 +97,6 @@ def resolve_interface(
     if announce is not None:
         announce(det.reason)
     return det.interface
-
-
-def make_node(
-    role: str,
-    scn: Scenario,
-    bus: Any,
-    *,
-    out_dir: Path,
-    base_dir: Path | None,
-    channel_name: str,
-    **kw: Any,
-) -> Node:
-    """The node object of ``role`` on an open ``bus`` (codec on the scenario's DBC)."""
-    if role not in ROLES:
-        raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
-    kw.setdefault("codec", build_codec(scn, base_dir=base_dir))
-    if role == "vcu":
-        return VcuNode(scn, bus, out_dir=out_dir, **kw)
-    if role == "gateway":
-        return GatewayNode(scn, bus, base_dir=base_dir, **kw)
-    if role == "plant":
-        return PlantNode(scn, bus, base_dir=base_dir, **kw)
-    return Recorder(scn, bus, path=out_dir / "bus.log", channel_name=channel_name, **kw)
-
-
-def node_stats(node: Node) -> dict[str, Any]:
-    """What ``node`` reports about itself (node-ROLE.json; compared with bus.log)."""
-    s = node.stats
-    out: dict[str, Any] = {
-        "sent": s.sent,
-        "received": s.received,
-        "foreign": s.foreign,
-        "malformed": s.malformed,
-        "crc_errors": s.crc_errors,
-        "counter_errors": s.counter_errors,
-        "deadline_misses": s.deadline_misses,
-        "sent_by_name": s.by_name,
-    }
-    if node.miss_records:
-        out["miss_records"] = [dataclasses.asdict(m) for m in node.miss_records]
-    if node.costs:
-        out["costs_ms"] = node.costs_ms()
-    if isinstance(node, VcuNode):
-        out["state_holds"] = node.state_holds
-        out["command_fallbacks"] = node.command_fallbacks
-        out["state_frames_rejected"] = node.states.rejected
-        ctl = node.core.controller
-        if isinstance(ctl, GuardedController):
-            out["controller_guard"] = ctl.report()
-    if isinstance(node, GatewayNode):
-        out["injected"] = node.injected
-        if node.release_error.count:
-            out["release_error_ms"] = {
-                "p50": 1e3 * (node.release_error.quantile(0.5) or 0.0),
-                "p99": 1e3 * (node.release_error.quantile(0.99) or 0.0),
-                "max": 1e3 * (node.release_error.max or 0.0),
-            }
-    if isinstance(node, PlantNode):
-        crc, counter, safe, _ = node.core.fault_state()
-        out["periods"] = node.periods
-        out["run_wall_s"] = node.run_wall_s
-        out["rejected_crc"] = crc
-        out["rejected_counter"] = counter
-        out["safe_reactions"] = safe
-    if isinstance(node, Recorder) and node.rcvbuf is not None:
-        out["rcvbuf_bytes"] = node.rcvbuf  # as the kernel reports it (twice the grant)
-    return out
 
 
 def preflight(
@@ -396,9 +324,8 @@ def _run_threads(
         cpu = lockstep_cpu() if scn.clock.mode == "lockstep" else None
 
         def target(role: str) -> None:
-            pin_this_thread(cpu)  # the turns of a lockstep run on one CPU (nodes.affinity)
             try:
-                nodes[role].run()
+                run_node(nodes[role], role, out_dir, cpu=cpu, host="thread")
             except Exception as exc:
                 errors.setdefault(role, exc)
                 failed.set()
@@ -443,7 +370,7 @@ def _run_threads(
             outcome.fail(f"{role} failed: {exc}")
         if recorder.tap_error is not None:
             outcome.fail(f"recorder failed: {recorder.tap_error}")
-    return {r: node_stats(n) for r, n in nodes.items()}
+    return {r: n.report_stats() for r, n in nodes.items()}
 
 
 def _stop_threads(

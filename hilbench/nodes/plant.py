@@ -81,6 +81,16 @@ class PlantNode(Node):
         self.external_seen: str | None = None
         """External VCU: the frame that announced it (HB_VCU or VCU_TargetAngle)."""
 
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        crc, counter, safe, _ = self.core.fault_state()
+        out["periods"] = self.periods
+        out["run_wall_s"] = self.run_wall_s
+        out["rejected_crc"] = crc
+        out["rejected_counter"] = counter
+        out["safe_reactions"] = safe
+        return out
+
     def finish(self) -> None:
         super().finish()
         self.core.plant.close()

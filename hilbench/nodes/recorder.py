@@ -146,6 +146,12 @@ class Recorder(Node):
         except Exception as exc:  # the sender must not fail for the log
             self.tap_error = exc
 
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        if self.rcvbuf is not None:
+            out["rcvbuf_bytes"] = self.rcvbuf  # as the kernel reports it (twice the grant)
+        return out
+
     def finish_tap(self) -> None:
         """Stop logging and close the log (after the nodes have stopped)."""
         self.bus.set_tap(None)  # type: ignore[attr-defined]

@@ -21,6 +21,7 @@ import can
 from hilbench.bus.convert import FeedbackAssembler, StateAssembler, command_to_message
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
 from hilbench.control.base import ControlOutput
+from hilbench.control.plugin import GuardedController
 from hilbench.delay.types import Command
 from hilbench.errors import BusError, NodeError
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
@@ -235,6 +236,16 @@ class VcuNode(Node):
             if time.time() - last_hb > 0.5:
                 last_hb = time.time()
                 self.heartbeat()
+
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        out["state_holds"] = self.state_holds
+        out["command_fallbacks"] = self.command_fallbacks
+        out["state_frames_rejected"] = self.states.rejected
+        ctl = self.core.controller
+        if isinstance(ctl, GuardedController):
+            out["controller_guard"] = ctl.report()
+        return out
 
     def finish(self) -> None:
         if self._file is not None:

@@ -28,7 +28,6 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from enum import StrEnum
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -41,6 +40,7 @@ from cantools.database.errors import UnsupportedDatabaseFormatError
 
 from hilbench import __version__
 from hilbench.bus.codec import DEFAULT_DBC
+from hilbench.constants import ExportFormat
 from hilbench.errors import ConfigError, InputError
 from hilbench.limits import DBC_MB, open_input
 from hilbench.tools.asc import CanoeAscWriter
@@ -64,20 +64,6 @@ __all__ = [
 
 #: The optional extra that brings asammdf (MF4 export).
 MF4_EXTRA = "mf4"
-
-
-class ExportFormat(StrEnum):
-    """Target formats of ``hilbench export``."""
-
-    BLF = "blf"
-    ASC = "asc"
-    CSV = "csv"
-    MF4 = "mf4"
-
-    @property
-    def binary(self) -> bool:
-        """True for formats that cannot go to a text stream (stdout)."""
-        return self in (ExportFormat.BLF, ExportFormat.MF4)
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,7 +16,6 @@ from pathlib import Path
 import pytest
 
 from hilbench import __version__
-from hilbench.cli.common import DEFAULT_DBC, NODE_ROLES, ExportTarget
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("numpy", "scipy", "cantools", "can", "osqp", "pydantic")
@@ -76,7 +75,7 @@ def test_import_app_imports_only_the_cli_of_hilbench() -> None:
     assert proc.returncode == 0, proc.stderr
     mods = json.loads(proc.stdout)
     outside = [m for m in mods if not m.startswith("hilbench.cli") and m != "hilbench"]
-    assert outside == ["hilbench.errors", "hilbench.resources"]  # both standard library only
+    assert outside == ["hilbench.constants", "hilbench.errors", "hilbench.resources"]  # stdlib only
 
 
 @pytest.mark.slow
@@ -121,17 +120,6 @@ def test_python_m_hilbench_version() -> None:
     proc = _python("-m", "hilbench", "--version")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == f"hilbench {__version__}"
-
-
-def test_light_mirrors_equal_the_originals() -> None:
-    from hilbench.bus.codec import DEFAULT_DBC as CODEC_DBC
-    from hilbench.nodes.context import ROLES
-    from hilbench.tools.export import ExportFormat
-
-    assert NODE_ROLES == ROLES
-    assert DEFAULT_DBC == CODEC_DBC
-    assert [t.value for t in ExportTarget] == [f.value for f in ExportFormat]
-    assert [t.binary for t in ExportTarget] == [f.binary for f in ExportFormat]
 
 
 def test_schema_imports_the_scenario_model_only() -> None:

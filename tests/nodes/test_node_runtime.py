@@ -13,7 +13,7 @@ import pytest
 
 from hilbench.bus import ClockTick, Codec, GwDiag, VehPosition, VehStamp, open_bus
 from hilbench.errors import ConfigError
-from hilbench.nodes import affinity, process
+from hilbench.nodes import affinity, runtime
 from hilbench.nodes.base import MISS_LOG, Node, Received
 from hilbench.scenario import load_scenario
 
@@ -121,15 +121,15 @@ def test_tune_realtime_falls_back_and_records_why(
         raise PermissionError(1, "Operation not permitted")
 
     monkeypatch.setattr(os, "sched_setscheduler", refuse)
-    monkeypatch.delenv(process.RT_ENV, raising=False)
-    monkeypatch.setenv(process.RT_SPIN_ENV, "500")
+    monkeypatch.delenv("HILBENCH_RT", raising=False)
+    monkeypatch.setenv("HILBENCH_RT_SPIN_US", "500")
     node = Node(load_scenario(PAPER), pair[1])
-    report = process.tune_realtime(node, "gateway")
+    report = runtime.tune_realtime(node, "gateway")
     assert calls == [(os.SCHED_FIFO, 80)]
     assert report["sched"] == "SCHED_OTHER" and "not permitted" in report["sched_refused"]
     assert node.spin_s == pytest.approx(500e-6) and node.gc_every_s == 1.0
     assert not gc.isenabled()
-    rec = process.tune_realtime(Node(load_scenario(PAPER), pair[1]), "recorder")
+    rec = runtime.tune_realtime(Node(load_scenario(PAPER), pair[1]), "recorder")
     assert rec["sched"] == "SCHED_OTHER" and "sched_refused" not in rec
     assert len(calls) == 1  # the recorder is never made SCHED_FIFO
 
@@ -138,14 +138,14 @@ def test_tune_realtime_off_and_bad_spin(
     pair: tuple[can.BusABC, can.BusABC], monkeypatch: pytest.MonkeyPatch, restore_gc: None
 ) -> None:
     node = Node(load_scenario(PAPER), pair[1])
-    monkeypatch.setenv(process.RT_ENV, "off")
-    assert process.tune_realtime(node, "plant") == {"tuning": "off"}
+    monkeypatch.setenv("HILBENCH_RT", "off")
+    assert runtime.tune_realtime(node, "plant") == {"tuning": "off"}
     assert node.spin_s == 0.0 and gc.isenabled()
-    monkeypatch.setenv(process.RT_ENV, "auto")
-    monkeypatch.setenv(process.RT_SPIN_ENV, "fast")
+    monkeypatch.setenv("HILBENCH_RT", "auto")
+    monkeypatch.setenv("HILBENCH_RT_SPIN_US", "fast")
     monkeypatch.setattr(os, "sched_setscheduler", lambda *a: None)
     with pytest.raises(ConfigError, match="HILBENCH_RT_SPIN_US"):
-        process.tune_realtime(node, "plant")
+        runtime.tune_realtime(node, "plant")
 
 
 def test_missed_counts_every_miss_and_keeps_the_first(
