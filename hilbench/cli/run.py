@@ -120,8 +120,9 @@ def run(
     With --external vcu the VCU is yours (another process or an ECU on the bus); metrics.json
     then has an external_vcu block (answered and missed periods).
 
-    Writes bus.log (candump -L), trace.csv, metrics.json and scenario.yaml. Without vcan0 the
-    bench falls back to python-can's in-process virtual bus and says so.  On a terminal a live
+    Writes bus.log (candump -L), trace.csv, metrics.json, scenario.yaml and settings.json
+    (the HILBENCH_* environment in effect). Without vcan0 the bench falls back to python-can's
+    in-process virtual bus and says so.  On a terminal a live
     view (simulated time, speed, lateral error, delays, latch overwrites, frame rates, deadline
     misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """

@@ -91,10 +91,12 @@ def sim(
         help="Pass measurement and command through the DBC codec, as the bench does.",
     ),
 ) -> None:
-    """Run SCENARIO in one process (no bus) and write metrics.json, trace.csv, scenario.yaml."""
+    """Run SCENARIO in one process (no bus) and write metrics.json, trace.csv, scenario.yaml,
+    settings.json."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from hilbench.scenario import load_scenario
+    from hilbench.settings import write_settings
     from hilbench.sim.runner import simulate
 
     sets = parse_sets(set_)
@@ -131,6 +133,7 @@ def sim(
             progress=tick,
             set_by=sets,
         )
+        write_settings(stage)  # the HILBENCH_* values the run saw (docs/settings.md)
     if json_out:
         typer.echo(json.dumps(res.metrics, sort_keys=True, indent=2))
         return

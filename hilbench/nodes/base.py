@@ -295,6 +295,23 @@ class Node:
                     continue
             handle(rx)
 
+    def await_start(self, handle: Callable[[Received], None], extra_s: float = 0.0) -> float:
+        """The start of a realtime run: say READY, handle frames until the plant's START
+        (within ``timeout_s + extra_s``); the wall time (``time.time()``) it came."""
+        self.ready()
+
+        def started(m: BusMessage) -> bool:
+            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
+
+        self.wait_for(started, handle, "START from the plant", timeout_s=self.timeout_s + extra_s)
+        return time.time()
+
+    def is_stop(self, msg: ClockTick | ClockAck) -> bool:
+        """True for the plant's STOP (a clock frame its guard accepts) during a realtime run."""
+        return self.clock_guards.check(msg).accepted and clock_frame(
+            msg, ClockTick, tick=None, phases=(TickPhase.STOP,)
+        )
+
     def wait_until(self, wall: float, handle: Callable[[Received], None]) -> None:
         """Handle frames until wall-clock time ``wall`` (``time.time()`` scale), then return.
 

@@ -171,18 +171,9 @@ class GatewayNode(Node):
 
     def run_realtime(self) -> None:
         self._realtime = True
-        self.ready()
-
-        def started(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
-
-        def stopped(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
-
         # the plant first waits (bus.external_start_s) for an external VCU to show up
         wait = self.scn.bus.external_start_s + _START_SLACK_S if self.external_vcu else 0.0
-        self.wait_for(started, self.handle, "START from the plant", timeout_s=self.timeout_s + wait)
-        t0 = time.time()
+        t0 = self.await_start(self.handle, wait)
         dil = self.scn.clock.factor
         self.state = NodeState.RUNNING
         last_hb = t0
@@ -205,7 +196,7 @@ class GatewayNode(Node):
             if rx is not None and rx.msg is not None:
                 msg = rx.msg
                 if isinstance(msg, ClockTick | ClockAck):
-                    if self.clock_guards.check(msg).accepted and stopped(msg):
+                    if self.is_stop(msg):
                         return
                 elif isinstance(msg, VcuTargetAngle):
                     last_cmd = time.monotonic()

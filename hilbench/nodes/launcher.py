@@ -60,6 +60,7 @@ from hilbench.nodes.recorder import Recorder
 from hilbench.nodes.runtime import make_node, run_node
 from hilbench.realtime.probe import StallProbe
 from hilbench.scenario import Scenario, dump_scenario
+from hilbench.settings import write_settings
 from hilbench.sim.runner import build_bench, build_codec
 
 __all__ = [
@@ -174,6 +175,7 @@ def run_bench(
         scn, calibration = _resolve_auto_dilation(scn, base_dir, announce)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "scenario.yaml").write_text(dump_scenario(scn, overrides=set_by), encoding="utf-8")
+    write_settings(out_dir)  # the HILBENCH_* values the run saw (docs/settings.md)
     outcome = Outcome()
     probe = _probe_for(scn, out_dir)
     sidecar = _with_probe(probe, sidecar)

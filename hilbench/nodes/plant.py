@@ -183,12 +183,16 @@ class PlantNode(Node):
             ids = sorted({self.codec.frame_id(n) for n in self.interest or ()})
             self.bus.set_filters([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in ids])
 
-    def run_lockstep(self) -> None:
-        ts = self.scn.ts_s
+    def _await_go(self) -> None:
+        """Say READY, wait for the launcher's GO, then for an external VCU (if any)."""
         self.ready()
         if not self.go.wait(self.timeout_s):
             raise NodeError("plant: not started (no GO)")
         self.await_external()
+
+    def run_lockstep(self) -> None:
+        ts = self.scn.ts_s
+        self._await_go()
         t_run = time.monotonic()
         self.send(ClockTick(tick=0, phase=TickPhase.START))
 
@@ -233,10 +237,7 @@ class PlantNode(Node):
         ts = self.scn.ts_s
         dil = self.scn.clock.factor
         clock = self.core.clock
-        self.ready()
-        if not self.go.wait(self.timeout_s):
-            raise NodeError("plant: not started (no GO)")
-        self.await_external()
+        self._await_go()
         t0 = time.time()
         self._realtime_now = lambda: (time.time() - t0) / dil
         self.send(ClockTick(tick=0, phase=TickPhase.START))

@@ -34,7 +34,7 @@ from hilbench.nodes.context import (
     Progress,
     Sidecar,
 )
-from hilbench.nodes.readiness import READY_STALL_S, ReadyWatch, cpu_seconds
+from hilbench.nodes.readiness import READY_STALL_S, ReadyWatch, cpu_seconds, stat_fields
 
 __all__ = ["describe_exit", "pids", "process_state", "run_processes"]
 
@@ -188,12 +188,8 @@ def describe_exit(code: int) -> str:
 
 def process_state(pid: int) -> str | None:
     """The state letter of process ``pid`` from /proc (R, S, T, Z, ...), None if unknown."""
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
-    except OSError:
-        return None
-    tail = text.rsplit(")", 1)[-1].split()
-    return tail[0] if tail else None
+    fields = stat_fields(pid)
+    return fields[0] if fields else None
 
 
 def _monitor(

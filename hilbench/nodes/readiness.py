@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
-__all__ = ["READY_STALL_S", "READY_TIMEOUT_S", "ReadyWatch", "cpu_seconds"]
+__all__ = ["READY_STALL_S", "READY_TIMEOUT_S", "ReadyWatch", "cpu_seconds", "stat_fields"]
 
 READY_TIMEOUT_S = 600.0
 """Longest start-up of the bench's nodes while they are still making progress, s."""
@@ -29,13 +29,21 @@ READY_STALL_S = 30.0
 _TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
-def cpu_seconds(pid: int) -> float | None:
-    """User + system CPU time of process ``pid`` so far (s), None if it cannot be read."""
+def stat_fields(pid: int) -> list[str] | None:
+    """The fields of ``/proc/<pid>/stat`` after the command name (field 3, the state, first),
+    None if it cannot be read."""
     try:
         text = Path(f"/proc/{pid}/stat").read_text(encoding="ascii", errors="replace")
     except OSError:
         return None
-    fields = text.rsplit(")", 1)[-1].split()
+    return text.rsplit(")", 1)[-1].split()
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of process ``pid`` so far (s), None if it cannot be read."""
+    fields = stat_fields(pid)
+    if fields is None:
+        return None
     try:
         return (int(fields[11]) + int(fields[12])) / _TICKS  # stat fields 14, 15
     except (IndexError, ValueError):

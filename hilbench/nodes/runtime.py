@@ -10,10 +10,8 @@ The host-level knobs come from :func:`hilbench.settings.settings` (docs/settings
 from __future__ import annotations
 
 import cProfile
-import ctypes
 import gc
 import json
-import os
 import sys
 import threading
 import time
@@ -29,6 +27,7 @@ from hilbench.nodes.gateway import GatewayNode
 from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.recorder import Recorder
 from hilbench.nodes.vcu import VcuNode
+from hilbench.realtime.sched import set_timer_slack, take_fifo
 from hilbench.scenario import Scenario
 from hilbench.settings import settings
 from hilbench.sim.runner import build_codec
@@ -37,7 +36,6 @@ __all__ = ["RT_PRIORITIES", "make_node", "open_node", "run_node", "say", "tune_r
 
 RT_PRIORITIES = {"gateway": 80, "plant": 70, "vcu": 60}
 """SCHED_FIFO priority of each clocked node in a realtime run (the recorder: SCHED_OTHER)."""
-_PR_SET_TIMERSLACK = 29
 
 
 def say(*words: str) -> None:
@@ -56,15 +54,6 @@ def _wait_go(go: threading.Event) -> None:
 def _progress(k: int, n: int, _state: object) -> None:
     if k % 10 == 0 or k == n:
         say("PROGRESS", str(k), str(n))
-
-
-def _set_timer_slack(ns: int) -> bool:
-    """prctl(PR_SET_TIMERSLACK, ns) for this thread (Linux); False where unavailable."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        return int(libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(ns), 0, 0, 0)) == 0
-    except (OSError, AttributeError):
-        return False
 
 
 def tune_realtime(node: Node, role: str) -> dict[str, Any]:
@@ -86,14 +75,13 @@ def tune_realtime(node: Node, role: str) -> dict[str, Any]:
     if prio is None:
         report["sched"] = "SCHED_OTHER"
     else:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
-            report["sched"] = f"SCHED_FIFO {prio}"
-        except (OSError, AttributeError) as exc:
-            report["sched"] = "SCHED_OTHER"
-            report["sched_refused"] = str(exc)
-            sys.stderr.write(f"{role}: realtime: SCHED_FIFO {prio} refused ({exc}); SCHED_OTHER\n")
-    report["timer_slack_ns"] = 1 if _set_timer_slack(1) else None
+        report["sched"], refused = take_fifo(prio)
+        if refused is not None:
+            report["sched_refused"] = refused
+            sys.stderr.write(
+                f"{role}: realtime: SCHED_FIFO {prio} refused ({refused}); SCHED_OTHER\n"
+            )
+    report["timer_slack_ns"] = 1 if set_timer_slack(1) else None
     gc.collect()
     gc.freeze()
     if prio is not None:

@@ -177,16 +177,7 @@ class VcuNode(Node):
             k += 1
 
     def run_realtime(self) -> None:
-        self.ready()
-
-        def started(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
-
-        def stopped(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
-
-        self.wait_for(started, self.handle, "START from the plant")
-        t0 = time.time()
+        t0 = self.await_start(self.handle)
         dil, ts = self.scn.clock.factor, self.scn.ts_s
         self.state = NodeState.RUNNING
         k = 0
@@ -199,8 +190,7 @@ class VcuNode(Node):
             if rx is not None:
                 msg = rx.msg
                 if isinstance(msg, ClockTick | ClockAck):
-                    verdict = self.clock_guards.check(msg)
-                    if verdict.accepted and stopped(msg):
+                    if self.is_stop(msg):
                         return
                 else:
                     self.handle(rx)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import ctypes
 import gc
 import json
 import os
@@ -35,20 +34,14 @@ from types import FrameType
 from typing import Any
 
 from hilbench.realtime.attribution import Gap
+from hilbench.realtime.sched import set_timer_slack, take_fifo
 
 __all__ = ["PRIORITY", "ProbeReport", "StallProbe", "main", "read_probe_file"]
 
 PRIORITY = 90
 """SCHED_FIFO priority of the probe: above the gateway (80), plant (70) and VCU (60)."""
-_PR_SET_TIMERSLACK = 29
 MAX_GAPS = 200_000
 """Gap lines a probe writes at most (then it only counts): ~6 MB a CPU."""
-
-
-def _timer_slack_1ns() -> None:
-    with contextlib.suppress(OSError, AttributeError):
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(1), 0, 0, 0)
 
 
 def run_probe(cpu: int, out: Path, period_s: float, threshold_s: float) -> int:
@@ -69,13 +62,10 @@ def run_probe(cpu: int, out: Path, period_s: float, threshold_s: float) -> int:
     except (OSError, AttributeError) as exc:
         header["pinned"] = False
         header["pin_refused"] = str(exc)
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(PRIORITY))
-        header["sched"] = f"SCHED_FIFO {PRIORITY}"
-    except (OSError, AttributeError) as exc:
-        header["sched"] = "SCHED_OTHER"
-        header["sched_refused"] = str(exc)
-    _timer_slack_1ns()
+    header["sched"], refused = take_fifo(PRIORITY)
+    if refused is not None:
+        header["sched_refused"] = refused
+    set_timer_slack(1)
     gc.collect()
     gc.disable()
     wakeups = gaps = 0
