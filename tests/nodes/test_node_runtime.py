@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import gc
+import json
 import os
 import time
 from collections.abc import Iterator
@@ -12,7 +14,7 @@ import can
 import pytest
 
 from hilbench.bus import ClockTick, Codec, GwDiag, VehPosition, VehStamp, open_bus
-from hilbench.errors import ConfigError
+from hilbench.errors import ConfigError, NodeError
 from hilbench.nodes import affinity, runtime
 from hilbench.nodes.base import MISS_LOG, Node, Received
 from hilbench.scenario import load_scenario
@@ -200,3 +202,38 @@ def test_lockstep_cpu_must_be_one_this_process_may_use(monkeypatch: pytest.Monke
     affinity.pin_this_thread(None)
     affinity.pin_this_thread(1)
     assert pinned == [{1}]
+
+
+class _Failing(Node):
+    def run_lockstep(self) -> None:
+        self.stats.sent += 2
+        raise NodeError("VCU: broken on purpose")
+
+
+def test_run_node_writes_the_stats_however_the_run_ends(
+    pair: tuple[can.BusABC, can.BusABC], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("HILBENCH_PROFILE", raising=False)
+    node = _Failing(load_scenario(PAPER), pair[1])
+    with pytest.raises(NodeError, match="on purpose"):
+        runtime.run_node(node, "vcu", tmp_path, cpu=3)
+    stats = json.loads((tmp_path / "node-vcu.json").read_text())
+    assert stats == {**node.report_stats(), "lockstep_cpu": 3}
+    assert stats["sent"] == 2 and "realtime" not in stats  # lockstep: never tuned
+
+
+def test_run_node_profiles_a_thread_too(
+    pair: tuple[can.BusABC, can.BusABC], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("HILBENCH_PROFILE", "prof")
+    node = _Failing(load_scenario(PAPER), pair[1])
+    with pytest.raises(NodeError):
+        runtime.run_node(node, "vcu", tmp_path, host="thread")
+    assert (tmp_path / "prof" / "node-vcu.prof").stat().st_size > 0
+    assert not (tmp_path / "node-vcu.json").exists()  # the launcher collects thread stats
+
+
+def test_the_node_command_uses_no_private_helper() -> None:
+    tree = ast.parse((ROOT / "hilbench" / "cli" / "node.py").read_text(encoding="utf-8"))
+    names = [a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names]
+    assert "run_node" in names and not [n for n in names if n.startswith("_")]
