@@ -360,7 +360,8 @@ def test_sim_into_an_earlier_bench_run_with_force_leaves_nothing_of_it(w: dict[s
     out = w["run"]
     res = runner.invoke(app, ["sim", str(w["scn"]), "-o", str(out), "-q", "--force"])
     assert res.exit_code == 0, res.output
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.yaml", "trace.csv"]
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["metrics.json", "scenario.yaml", "settings.json", "trace.csv"]
     assert not _leftovers(out.parent)
     check(Case(["replay", str(out / "bus.log"), "-q"], "no such file"))
 
