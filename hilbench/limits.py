@@ -79,13 +79,18 @@ LOG_MB = Bound("MiB", BOUNDS["HILBENCH_MAX_LOG_MB"], "HILBENCH_MAX_LOG_MB")
 _MiB = 1 << 20
 
 
-def _check_stat(path: Path, what: str, bound: Bound) -> os.stat_result:
+def _stat(path: Path, what: str) -> os.stat_result:
+    """``os.stat(path)``; a missing or unreadable path is the InputError naming ``what``."""
     try:
-        st = os.stat(path)
+        return os.stat(path)
     except FileNotFoundError:
         raise InputError(f"{path}: expected an existing {what}, got no such file") from None
     except OSError as exc:
         raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
+
+
+def _check_stat(path: Path, what: str, bound: Bound) -> os.stat_result:
+    st = _stat(path, what)
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{path}: expected a {what}, got a directory")
     if not stat.S_ISREG(st.st_mode):
@@ -172,12 +177,7 @@ def spool_stream(path: Path | None, dest_dir: Path, what: str, bound: Bound = LO
 
     limit = bound.value * _MiB
     if path is not None:
-        try:
-            st = os.stat(path)
-        except FileNotFoundError:
-            raise InputError(f"{path}: expected an existing {what}, got no such file") from None
-        except OSError as exc:
-            raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
+        st = _stat(path, what)
         if stat.S_ISREG(st.st_mode):
             _check_stat(path, what, bound)
             return path
