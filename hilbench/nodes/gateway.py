@@ -108,6 +108,17 @@ class GatewayNode(Node):
             out.data = bytearray(apply_flips(bytes(out.data), fwd.plan.flips))
         self.send_frame(out, name="SBW_TargetAngle")
 
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        out["injected"] = self.injected
+        if self.release_error.count:
+            out["release_error_ms"] = {
+                "p50": 1e3 * (self.release_error.quantile(0.5) or 0.0),
+                "p99": 1e3 * (self.release_error.quantile(0.99) or 0.0),
+                "max": 1e3 * (self.release_error.max or 0.0),
+            }
+        return out
+
     def run_lockstep(self) -> None:
         ts = self.scn.ts_s
         self.ready()
@@ -160,18 +171,9 @@ class GatewayNode(Node):
 
     def run_realtime(self) -> None:
         self._realtime = True
-        self.ready()
-
-        def started(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
-
-        def stopped(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
-
         # the plant first waits (bus.external_start_s) for an external VCU to show up
         wait = self.scn.bus.external_start_s + _START_SLACK_S if self.external_vcu else 0.0
-        self.wait_for(started, self.handle, "START from the plant", timeout_s=self.timeout_s + wait)
-        t0 = time.time()
+        t0 = self.await_start(self.handle, wait)
         dil = self.scn.clock.factor
         self.state = NodeState.RUNNING
         last_hb = t0
@@ -194,7 +196,7 @@ class GatewayNode(Node):
             if rx is not None and rx.msg is not None:
                 msg = rx.msg
                 if isinstance(msg, ClockTick | ClockAck):
-                    if self.clock_guards.check(msg).accepted and stopped(msg):
+                    if self.is_stop(msg):
                         return
                 elif isinstance(msg, VcuTargetAngle):
                     last_cmd = time.monotonic()

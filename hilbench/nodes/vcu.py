@@ -21,6 +21,7 @@ import can
 from hilbench.bus.convert import FeedbackAssembler, StateAssembler, command_to_message
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
 from hilbench.control.base import ControlOutput
+from hilbench.control.plugin import GuardedController
 from hilbench.delay.types import Command
 from hilbench.errors import BusError, NodeError
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
@@ -176,16 +177,7 @@ class VcuNode(Node):
             k += 1
 
     def run_realtime(self) -> None:
-        self.ready()
-
-        def started(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=0, phases=(TickPhase.START,))
-
-        def stopped(m: BusMessage) -> bool:
-            return clock_frame(m, ClockTick, tick=None, phases=(TickPhase.STOP,))
-
-        self.wait_for(started, self.handle, "START from the plant")
-        t0 = time.time()
+        t0 = self.await_start(self.handle)
         dil, ts = self.scn.clock.factor, self.scn.ts_s
         self.state = NodeState.RUNNING
         k = 0
@@ -198,8 +190,7 @@ class VcuNode(Node):
             if rx is not None:
                 msg = rx.msg
                 if isinstance(msg, ClockTick | ClockAck):
-                    verdict = self.clock_guards.check(msg)
-                    if verdict.accepted and stopped(msg):
+                    if self.is_stop(msg):
                         return
                 else:
                     self.handle(rx)
@@ -235,6 +226,16 @@ class VcuNode(Node):
             if time.time() - last_hb > 0.5:
                 last_hb = time.time()
                 self.heartbeat()
+
+    def report_stats(self) -> dict[str, Any]:
+        out = super().report_stats()
+        out["state_holds"] = self.state_holds
+        out["command_fallbacks"] = self.command_fallbacks
+        out["state_frames_rejected"] = self.states.rejected
+        ctl = self.core.controller
+        if isinstance(ctl, GuardedController):
+            out["controller_guard"] = ctl.report()
+        return out
 
     def finish(self) -> None:
         if self._file is not None:
