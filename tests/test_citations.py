@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 # Built from pieces, so that this file does not contain the strings it looks for.
 _DOT_MD = "." + "md"

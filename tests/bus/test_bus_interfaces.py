@@ -24,8 +24,8 @@ from hilbench.bus import (
 )
 from hilbench.bus.netns import list_netns
 from hilbench.errors import BusError
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PEER = Path(__file__).resolve().parent / "netns_peer.py"
 
 

@@ -16,19 +16,14 @@ from hilbench.bus import (
     ClockTick,
     Codec,
     GwDiag,
-    GwFault,
     Heartbeat,
     NodeId,
     NodeState,
-    SbwArrival,
-    SbwFault,
     SbwStatus,
-    SbwStatusEcho,
     SbwStatusMailbox,
     SbwTargetAngle,
     TickPhase,
     VcuTargetAngle,
-    VehHeading,
     VehLateral,
     VehPosition,
     VehStamp,
@@ -37,37 +32,7 @@ from hilbench.bus import (
 )
 from hilbench.bus.messages import E2EMessage, FieldKind
 from hilbench.errors import BusError
-
-
-def _random_messages(rng: random.Random) -> list[BusMessage]:
-    u = rng.uniform
-    t = u(0.0, 4000.0)
-    return [
-        ClockTick(rng.randrange(2**32), rng.choice(list(TickPhase))),
-        *(ClockAck(n, rng.randrange(2**32), rng.choice(list(TickPhase))) for n in NodeId),
-        VcuTargetAngle(rng.randrange(2**16), u(-1.0, 1.0), t),
-        SbwTargetAngle(rng.randrange(2**16), u(-1.0, 1.0), t),
-        SbwStatus(
-            t,
-            rng.randrange(2**16),
-            rng.random() < 0.5,
-            rng.random() < 0.5,
-            rng.random() < 0.5,
-            rng.random() < 0.5,
-        ),
-        SbwStatusEcho(rng.randrange(2**16), t),
-        SbwStatusMailbox(rng.randrange(2**16), t, rng.randrange(16)),
-        SbwArrival(rng.randrange(2**16), t),
-        VehStamp(t, u(-52.0, 52.0)),
-        VehPosition(u(-1.3e4, 1.3e4), u(-800.0, 800.0)),
-        VehHeading(u(-200.0, 200.0)),
-        VehVelocity(u(-130.0, 130.0)),
-        VehLateral(u(-130.0, 130.0), u(-8.0, 8.0)),
-        VehSteering(u(-0.83, 0.83), u(-130.0, 130.0)),
-        SbwFault(rng.randrange(2**16), rng.randrange(2**16), rng.randrange(2**16)),
-        GwDiag(rng.randrange(2**16), u(0.0, 4000.0), rng.choice(list(GwFault))),
-        *(Heartbeat(n, rng.choice(list(NodeState)), rng.randrange(2**16)) for n in NodeId),
-    ]
+from tests.helpers import random_messages
 
 
 def _resolution(codec: Codec, msg: BusMessage, signal: str) -> float:
@@ -78,7 +43,7 @@ def _resolution(codec: Codec, msg: BusMessage, signal: str) -> float:
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_every_message_round_trips_within_half_resolution(seed: int) -> None:
     tx, rx = Codec(), Codec()
-    for msg in _random_messages(random.Random(seed)):
+    for msg in random_messages(random.Random(seed)):
         frame = tx.encode(msg)
         out = rx.decode(frame)
         assert type(out) is type(msg)
@@ -240,7 +205,7 @@ def test_reserved_enum_values_decode() -> None:
 
 
 def test_encoding_is_deterministic() -> None:
-    msgs = _random_messages(random.Random(42))
+    msgs = random_messages(random.Random(42))
     a = [bytes(Codec().encode(m).data) for m in msgs]
     b = [bytes(Codec().encode(m).data) for m in msgs]
     assert a == b

@@ -28,8 +28,8 @@ from hilbench.bus import (
 )
 from hilbench.delay.types import Command, Latch
 from hilbench.vehicle.state import VehicleState
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 DBC = ROOT / "dbc" / "hilbench.dbc"
 LINE = re.compile(
     r"^\(\d+\.\d{6}\) \S+ (?:[0-9A-F]{3}|[0-9A-F]{8})"

@@ -16,7 +16,7 @@ from hilbench.bus.e2e import e2e_crc
 from hilbench.bus.messages import BusMessage, E2EMessage, FieldKind
 from hilbench.bus.wrap import s_to_wire_us
 from hilbench.errors import BusError
-from tests.bus.test_can_codec import _random_messages
+from tests.helpers import random_messages
 
 
 def _reference(codec: Codec, msg: BusMessage, alive: int) -> bytes:
@@ -50,7 +50,7 @@ def _reference(codec: Codec, msg: BusMessage, alive: int) -> bytes:
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_one_pass_encode_is_byte_identical_to_strict_two_pass(seed: int) -> None:
     codec = Codec()
-    for msg in _random_messages(random.Random(seed)) * 3:
+    for msg in random_messages(random.Random(seed)) * 3:
         assert isinstance(msg, E2EMessage)
         alive = random.Random(seed).randrange(16)
         frame = codec.encode(msg.__class__(**{**_fields(msg), "alive": alive}))
@@ -85,7 +85,7 @@ def test_own_strict_rule_refuses_what_cantools_strict_refuses(tmp_path: Path) ->
 
 def test_classify_agrees_with_decode() -> None:
     codec = Codec()
-    frames = [codec.encode(m) for m in _random_messages(random.Random(5))]
+    frames = [codec.encode(m) for m in random_messages(random.Random(5))]
     frames += [
         can.Message(arbitration_id=0x7FF, is_extended_id=False, data=b""),
         can.Message(arbitration_id=0x0A0, is_extended_id=True, data=b"\0" * 8),

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from enum import IntEnum
-from pathlib import Path
 
 import cantools
 import pytest
@@ -12,8 +11,7 @@ from cantools.database.can import Database
 from hilbench.bus import GwFault, NodeId, NodeState, SafeReaction, TickPhase, load_database
 from hilbench.bus.codec import _CLASSES
 from hilbench.bus.messages import E2EMessage
-
-DBC = Path(__file__).resolve().parents[2] / "dbc" / "hilbench.dbc"
+from tests.helpers import DBC
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.experiments.conftest import write_fast
+from tests.helpers import write_fast
 
 BLOCKED = ("matplotlib", "dask", "distributed", "asammdf")
 

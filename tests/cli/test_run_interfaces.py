@@ -9,8 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCN = str(ROOT / "scenarios" / "motorway-exit.yaml")
 RT = ["--set", "clock.mode=realtime"]
 runner = CliRunner()

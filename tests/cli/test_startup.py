@@ -11,14 +11,13 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from hilbench import __version__
 from hilbench.cli.common import DEFAULT_DBC, NODE_ROLES, ExportTarget
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("numpy", "scipy", "cantools", "can", "osqp", "pydantic")
 
 #: Run the CLI as the console script does; at exit, dump the heavy modules to stderr as JSON.

@@ -1,4 +1,4 @@
-"""Fixtures: a short, fast variant of the paper's scenario (the lead-in plus the first gates)."""
+"""Fixtures: a short, fast variant of the paper's scenario (tests/helpers.py write_fast)."""
 
 from __future__ import annotations
 
@@ -6,27 +6,7 @@ from pathlib import Path
 
 import pytest
 
-FAST_SCENARIO = """\
-name: fast
-seed: 3
-speed_kmh: 120.0
-ts_s: 0.04
-duration_s: {duration}
-track:
-  kind: iso3888-centreline
-controller:
-  kind: mpc
-delay:
-  kind: gaussian
-  peak_ts: 3
-"""
-
-
-def write_fast(tmp: Path, duration: float = 3.6) -> Path:
-    """A 120 km/h ISO 3888-2 run of ``duration`` s at Ts 40 ms (90 periods: ~0.5 s a run)."""
-    p = tmp / "fast.yaml"
-    p.write_text(FAST_SCENARIO.format(duration=duration), encoding="utf-8")
-    return p
+from tests.helpers import write_fast
 
 
 @pytest.fixture

@@ -8,8 +8,9 @@ import pytest
 
 from hilbench.errors import ScenarioError
 from hilbench.experiments.sweep import expand_sweep, load_sweep
+from tests.helpers import SCENARIOS
 
-SWEEPS = Path(__file__).resolve().parents[2] / "scenarios" / "sweeps"
+SWEEPS = SCENARIOS / "sweeps"
 
 
 def _write(tmp: Path, text: str, scenario: Path) -> Path:

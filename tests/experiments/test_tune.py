@@ -13,8 +13,7 @@ from hilbench.experiments.pso import PsoSettings
 from hilbench.experiments.tasks import run_sim_task
 from hilbench.experiments.tune import COEFFS, TuneSettings, run_tune, tuned_yaml
 from hilbench.scenario import load_scenario
-
-from .conftest import write_fast
+from tests.helpers import write_fast
 
 
 @pytest.fixture(scope="module")

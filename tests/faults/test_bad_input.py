@@ -15,9 +15,10 @@ from typer.testing import CliRunner
 
 from hilbench.bus.codec import DEFAULT_DBC
 from hilbench.cli.app import app
-from tests.scenario.test_scenario_errors import BAD
+from tests.helpers import scenario_file
+from tests.scenario.bad_cases import BAD
 
-from .conftest import FaultTable, scenario_file
+from .conftest import FaultTable
 
 BAD_FAULTS: list[tuple[str, str, str]] = [
     # (id, YAML added to a good scenario, phrase the message must contain)

@@ -23,8 +23,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
-
-from .conftest import ROOT, scenario_file
+from tests.helpers import ROOT, scenario_file
 
 runner = CliRunner()
 

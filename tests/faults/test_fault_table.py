@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
-from .conftest import RESULTS_JSON, ROOT, load_script
+from tests.helpers import ROOT, load_script
+
+from .conftest import RESULTS_JSON
 
 DOC = ROOT / "docs" / "faults.md"
 

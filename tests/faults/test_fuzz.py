@@ -21,8 +21,9 @@ from hilbench.bus import ClockAck, ClockTick, Codec, NodeId, TickPhase, open_bus
 from hilbench.faults.fuzz import Fuzzer, fuzzing
 from hilbench.nodes import BenchContext, run_bench
 from hilbench.scenario import load_scenario
+from tests.helpers import assert_nothing_lost, fuzz_frames, interfaces, scenario_file
 
-from .conftest import FaultTable, assert_nothing_lost, fuzz_frames, interfaces, scenario_file
+from .conftest import FaultTable
 
 SEED = 7
 

@@ -21,8 +21,7 @@ from typer.testing import CliRunner
 
 from hilbench.bus.log import check_candump_line
 from hilbench.cli.app import app
-
-from .conftest import scenario_file
+from tests.helpers import scenario_file
 
 runner = CliRunner()
 HEX = "0123456789ABCDEFabcdef"

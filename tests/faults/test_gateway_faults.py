@@ -23,8 +23,9 @@ from hilbench.scenario.model import (
 )
 from hilbench.sim.runner import simulate
 from hilbench.sim.seeds import stream
+from tests.helpers import assert_nothing_lost, interfaces, log_counts, scenario_file
 
-from .conftest import FaultTable, assert_nothing_lost, interfaces, log_counts, scenario_file
+from .conftest import FaultTable
 
 ALL_FAULTS = """\
 sbw: {timeout_cycles: 5, safe_reaction: ramp-to-zero}

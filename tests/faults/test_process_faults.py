@@ -25,8 +25,9 @@ import pytest
 from hilbench.errors import NodeError
 from hilbench.nodes import BenchContext, run_bench
 from hilbench.scenario import load_scenario
+from tests.helpers import ROOT, assert_nothing_lost, log_counts, needs_netns, scenario_file
 
-from .conftest import ROOT, FaultTable, assert_nothing_lost, log_counts, needs_netns, scenario_file
+from .conftest import FaultTable
 
 LONG = 30.0  # s of simulated time: the run is still going when the fault comes (~4 s wall)
 TRIGGER_LINES = 300  # about 20 lockstep periods into the run

@@ -13,8 +13,9 @@ from hilbench.scenario import load_scenario
 from hilbench.sim.cores import SbwPlantCore
 from hilbench.sim.runner import build_sbw, counter_window
 from hilbench.vehicle import VehiclePlant
+from tests.helpers import scenario_file
 
-from .conftest import FaultTable, scenario_file
+from .conftest import FaultTable
 
 TS = 0.02
 

@@ -28,8 +28,9 @@ from hilbench.errors import BusError
 from hilbench.nodes import VcuNode
 from hilbench.scenario import load_scenario
 from hilbench.vehicle.state import VehicleState
+from tests.helpers import scenario_file
 
-from .conftest import FaultTable, scenario_file
+from .conftest import FaultTable
 
 TS = 0.02
 _CHANNELS = itertools.count()

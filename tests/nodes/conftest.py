@@ -6,13 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from hilbench.bus.netns import netns_available
 from hilbench.nodes import BenchResult, run_bench
 from hilbench.scenario import Scenario, load_scenario
 from hilbench.sim.runner import SimResult, simulate
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+from tests.helpers import PAPER, interfaces
 
 _bench: dict[tuple[str, int, str], BenchResult] = {}
 _sim: dict[tuple[int, bool], SimResult] = {}
@@ -22,24 +19,11 @@ def paper(seed: int) -> Scenario:
     return load_scenario(PAPER, overrides={"seed": seed})
 
 
-VCAN = Path("/sys/class/net/vcan0").exists()
-
-
-def interfaces() -> list[object]:
-    """Every bus these tests run on here: virtual, udp-netns where ip netns works, and real
-    socketcan on vcan0 where it exists (marked ``vcan``: the VM tier runs those)."""
-    ok, _ = netns_available()
-    out: list[object] = ["virtual", "udp-netns"] if ok else ["virtual"]
-    if VCAN:
-        out.append(pytest.param("socketcan", marks=pytest.mark.vcan))
-    return out
-
-
 def bench_cases(seeds: list[int]) -> list[object]:
     """(interface, seed) pairs: every seed on the host buses, the first on socketcan (each
     socketcan run costs minutes inside the VM)."""
     cases: list[object] = []
-    for iface in interfaces():
+    for iface in interfaces(socketcan=True):
         if isinstance(iface, str):
             cases += [(iface, s) for s in seeds]
         else:

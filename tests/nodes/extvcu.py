@@ -15,8 +15,8 @@ from typing import Any
 
 from hilbench.nodes import BenchContext, BenchResult, Sidecar, run_bench
 from hilbench.scenario import Scenario, load_scenario
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "motorway-exit.yaml"
 PATH_CSV = ROOT / "scenarios" / "paths" / "motorway-exit.csv"
 EXAMPLE = ROOT / "examples" / "external_vcu.py"

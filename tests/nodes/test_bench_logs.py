@@ -14,8 +14,9 @@ from cantools.database.can import Database
 from hilbench.bus.codec import DEFAULT_DBC
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
+from tests.helpers import PAPER
 
-from .conftest import PAPER, bench_run, sim_run
+from .conftest import bench_run, sim_run
 
 
 @pytest.mark.slow

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import bench_cases, bench_run, interfaces, sim_run
+from tests.helpers import interfaces
+
+from .conftest import bench_cases, bench_run, sim_run
 
 SEEDS = [1, 2, 3]
 # Bound on the mean tracking error from the signal quantisation alone (docs/can.md): the
@@ -77,7 +79,7 @@ def test_two_lockstep_runs_give_identical_logs(bench_dir: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("interface", interfaces())
+@pytest.mark.parametrize("interface", interfaces(socketcan=True))
 def test_vcu_recovers_every_drawn_delay(bench_dir: Path, interface: str) -> None:
     """Every command that reached the SBW before the run ended: the VCU's recovered delay
     (SBW arrival stamp - its own send stamp) equals the gateway's GW_Diag delay to 1 us."""
@@ -93,7 +95,7 @@ def test_vcu_recovers_every_drawn_delay(bench_dir: Path, interface: str) -> None
     assert tau["max_abs_error_s"] <= 1e-6  # type: ignore[index]
 
 
-@pytest.mark.parametrize("interface", [i for i in interfaces() if i != "virtual"])
+@pytest.mark.parametrize("interface", [i for i in interfaces(socketcan=True) if i != "virtual"])
 def test_the_virtual_runs_tap_logs_what_a_recorder_process_reads(
     bench_dir: Path, interface: object
 ) -> None:

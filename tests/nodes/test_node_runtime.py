@@ -6,7 +6,6 @@ import gc
 import os
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
 import can
 import pytest
@@ -16,9 +15,7 @@ from hilbench.errors import ConfigError
 from hilbench.nodes import affinity, process
 from hilbench.nodes.base import MISS_LOG, Node, Received
 from hilbench.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+from tests.helpers import PAPER
 
 
 class _Partial(Node):

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+from tests.helpers import PAPER
+
 SLAVE = Path(__file__).with_name("singletrack_slave.py")
 #: The variable map of the test FMU (tests/plant/singletrack_slave.py).
 FMU_PLANT: dict[str, object] = {

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -14,10 +13,10 @@ from hilbench.scenario import load_scenario
 from hilbench.scenario.model import VehicleConfig
 from hilbench.sim.runner import simulate
 from hilbench.vehicle import VehicleParams, VehiclePlant
+from tests.helpers import ROOT
 
 pytest.importorskip("vehiclemodels")
 
-ROOT = Path(__file__).resolve().parents[2]
 V80 = 80.0 / 3.6
 
 

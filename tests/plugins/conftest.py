@@ -19,7 +19,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import ROOT
+
 EXAMPLE = ROOT / "examples" / "hilbench-example-controller"
 
 SCENARIO = """\

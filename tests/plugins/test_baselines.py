@@ -4,14 +4,13 @@ plugin package closes the loop exactly as the built-in it re-implements."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
+from tests.helpers import SCENARIOS
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 BASELINES = ("stanley", "pure-pursuit", "lqr-preview")
 
 

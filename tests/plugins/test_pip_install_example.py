@@ -21,8 +21,9 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-EXAMPLE = REPO / "examples" / "hilbench-example-controller"
+from tests.helpers import ROOT
+
+EXAMPLE = ROOT / "examples" / "hilbench-example-controller"
 
 pytestmark = pytest.mark.slow
 
@@ -59,7 +60,7 @@ def test_pip_installed_example_runs_by_entry_point_name(tmp_path: Path) -> None:
     purelib = _run(
         [str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"], tmp_path, env
     ).stdout.strip()
-    deps = [str(REPO), sysconfig.get_path("purelib"), *site.getsitepackages()]
+    deps = [str(ROOT), sysconfig.get_path("purelib"), *site.getsitepackages()]
     Path(purelib, "hilbench-test-deps.pth").write_text(
         "\n".join(dict.fromkeys(deps)) + "\n", encoding="utf-8"
     )

@@ -13,9 +13,7 @@ from hilbench.bus.netns import netns_available
 from hilbench.nodes import run_bench
 from hilbench.realtime.probe import StallProbe, read_probe_file
 from hilbench.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+from tests.helpers import PAPER
 
 
 def _realtime(tmp_path: Path, interface: str, **over: object) -> dict[str, Any]:

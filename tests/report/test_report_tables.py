@@ -14,7 +14,7 @@ from hilbench.cli.app import app
 from hilbench.experiments.results import pct_significance
 from hilbench.report.html import Cell, HtmlReport
 from tests.chromium import dump_dom, pixels, screenshot
-from tests.experiments.conftest import write_fast
+from tests.helpers import write_fast
 
 runner = CliRunner()
 

@@ -18,9 +18,9 @@ from hilbench.scenario import (
     resolve_trace_file,
     scenario_from_text,
 )
+from tests.helpers import SCENARIOS
 
-REPO_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-SHIPPED = sorted(REPO_SCENARIOS.glob("*.yaml"))
+SHIPPED = sorted(SCENARIOS.glob("*.yaml"))
 REQUIRED = {
     "paper-dlc-120.yaml",
     "paper-dlc-120-nodelay.yaml",
@@ -31,7 +31,7 @@ REQUIRED = {
 
 
 def test_required_scenarios_are_shipped() -> None:
-    assert SCENARIOS_DIR.resolve() == REPO_SCENARIOS
+    assert SCENARIOS_DIR.resolve() == SCENARIOS
     assert {p.name for p in SHIPPED} >= REQUIRED
 
 
@@ -47,14 +47,14 @@ def test_shipped_scenario_loads_and_round_trips(path: Path) -> None:
 
 
 def test_paper_scenarios_content() -> None:
-    base = load_scenario(REPO_SCENARIOS / "paper-dlc-120.yaml")
+    base = load_scenario(SCENARIOS / "paper-dlc-120.yaml")
     assert (base.speed_kmh, base.ts_s, base.seed) == (120.0, 0.02, 1)
     assert base.track.kind == "iso3888-centreline"
     assert base.controller.kind == "mpc"
     assert (base.delay.kind, base.delay.peak_ts) == ("gaussian", 3)
     assert base.delay.peak(base.ts_s) == pytest.approx(0.06)
 
-    nodelay = load_scenario(REPO_SCENARIOS / "paper-dlc-120-nodelay.yaml")
+    nodelay = load_scenario(SCENARIOS / "paper-dlc-120-nodelay.yaml")
     assert nodelay.delay.kind == "none"
     assert (
         nodelay.model_copy(
@@ -68,7 +68,7 @@ def test_paper_scenarios_content() -> None:
         == base
     )
 
-    um = load_scenario(REPO_SCENARIOS / "paper-dlc-120-um-ampc.yaml")
+    um = load_scenario(SCENARIOS / "paper-dlc-120-um-ampc.yaml")
     assert um.controller.kind == "um-ampc" and um.controller.constraints.enabled is True
     assert um.delay == base.delay and um.track == base.track and um.seed == base.seed
     assert (
@@ -83,14 +83,14 @@ def test_paper_scenarios_content() -> None:
         == base
     )
 
-    follow = load_scenario(REPO_SCENARIOS / "followable-dlc-80.yaml")
+    follow = load_scenario(SCENARIOS / "followable-dlc-80.yaml")
     assert (follow.track.kind, follow.speed_kmh, follow.delay.kind, follow.controller.kind) == (
         "iso3888-followable",
         80.0,
         "none",
         "mpc",
     )
-    tanh = load_scenario(REPO_SCENARIOS / "tanh-dlc-72.yaml")
+    tanh = load_scenario(SCENARIOS / "tanh-dlc-72.yaml")
     assert (tanh.track.kind, tanh.speed_kmh) == ("tanh", 72.0)
 
 

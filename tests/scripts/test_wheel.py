@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.helpers import ROOT
 
 pytestmark = pytest.mark.slow
 
@@ -40,7 +40,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str,
     tmp = tmp_path_factory.mktemp("wheel")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     pip = [sys.executable, "-m", "pip"]
-    _run([*pip, "wheel", "-q", "--no-deps", "-w", str(tmp / "dist"), str(REPO)], tmp, env)
+    _run([*pip, "wheel", "-q", "--no-deps", "-w", str(tmp / "dist"), str(ROOT)], tmp, env)
     (wheel,) = (tmp / "dist").glob("hilbench-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert "hilbench/_shipped/dbc/hilbench.dbc" in names
@@ -77,7 +77,7 @@ def test_wheel_runs_every_command_outside_the_checkout(
     ).stdout.split()
     site_dir = str(venv.resolve())
     assert all(w.startswith(site_dir) for w in where), where  # not the checkout's files
-    assert not any(w.startswith(str(REPO)) for w in where)
+    assert not any(w.startswith(str(ROOT)) for w in where)
 
     listing = _run([hb, "scenarios"], tmp_path, env).stdout
     assert "paper-dlc-120.yaml" in listing and "sweeps/horizon.yaml" in listing

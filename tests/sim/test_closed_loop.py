@@ -12,13 +12,12 @@ from typer.testing import CliRunner
 from hilbench.cli.app import app
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
-
-SCEN = Path(__file__).resolve().parents[2] / "scenarios"
+from tests.helpers import SCENARIOS
 
 
 def _run(name: str, **overrides: object) -> dict[str, object]:
-    scn = load_scenario(SCEN / f"{name}.yaml", overrides=dict(overrides))
-    return simulate(scn, base_dir=SCEN, include_timing=False).metrics
+    scn = load_scenario(SCENARIOS / f"{name}.yaml", overrides=dict(overrides))
+    return simulate(scn, base_dir=SCENARIOS, include_timing=False).metrics
 
 
 def _te(m: dict[str, object], key: str = "mean") -> float:
@@ -34,8 +33,8 @@ def test_mpc_tracks_the_followable_path_at_80_kmh() -> None:
 
 
 def test_mpc_on_the_papers_centreline_is_finite_and_bounded(tmp_path: Path) -> None:
-    scn = load_scenario(SCEN / "paper-dlc-120-nodelay.yaml")
-    res = simulate(scn, base_dir=SCEN, out_dir=tmp_path, include_timing=False)
+    scn = load_scenario(SCENARIOS / "paper-dlc-120-nodelay.yaml")
+    res = simulate(scn, base_dir=SCENARIOS, out_dir=tmp_path, include_timing=False)
     m = res.metrics
     for key in ("tracking_error_m", "yaw_rate_error_rad_s", "sideslip_error_rad"):
         v = m[key]
@@ -73,7 +72,7 @@ def test_same_seed_same_bytes(tmp_path: Path) -> None:
             app,
             [
                 "sim",
-                str(SCEN / "paper-dlc-120.yaml"),
+                str(SCENARIOS / "paper-dlc-120.yaml"),
                 "--out",
                 str(out),
                 "--reproducible",

@@ -9,8 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
+from tests.helpers import PAPER
 
-SCEN = Path(__file__).resolve().parents[2] / "scenarios" / "paper-dlc-120.yaml"
 RUN_ONLY = {"bus", "complete", "faults", "relaxations", "deadline_misses"}
 
 
@@ -18,7 +18,7 @@ RUN_ONLY = {"bus", "complete", "faults", "relaxations", "deadline_misses"}
 def test_replay_reproduces_the_runs_metrics(tmp_path: Path) -> None:
     runner = CliRunner()
     run_dir = tmp_path / "run"
-    res = runner.invoke(app, ["run", str(SCEN), "--out", str(run_dir), "-i", "virtual", "--quiet"])
+    res = runner.invoke(app, ["run", str(PAPER), "--out", str(run_dir), "-i", "virtual", "--quiet"])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["replay", str(run_dir / "bus.log"), "--quiet"])
     assert res.exit_code == 0, res.output
@@ -70,7 +70,7 @@ def test_replay_is_not_misled_by_frames_out_of_order(tmp_path: Path) -> None:
     runner = CliRunner()
     run_dir = tmp_path / "run"
     short = tmp_path / "short.yaml"
-    short.write_text(dump_scenario(load_scenario(SCEN, overrides={"duration_s": 1.5})))
+    short.write_text(dump_scenario(load_scenario(PAPER, overrides={"duration_s": 1.5})))
     res = runner.invoke(app, ["run", str(short), "--out", str(run_dir), "-i", "virtual", "--quiet"])
     assert res.exit_code == 0, res.output
     ids = {m.name: m.frame_id for m in load_database().messages}

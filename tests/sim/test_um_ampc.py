@@ -2,21 +2,18 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from hilbench.scenario import load_scenario
 from hilbench.sim.cores import VcuCore
 from hilbench.sim.runner import simulate
-
-SCEN = Path(__file__).resolve().parents[2] / "scenarios"
+from tests.helpers import SCENARIOS
 
 
 def _te(name: str, **ov: object) -> float:
-    scn = load_scenario(SCEN / f"{name}.yaml", overrides=dict(ov))
-    m = simulate(scn, base_dir=SCEN, include_timing=False).metrics["tracking_error_m"]
+    scn = load_scenario(SCENARIOS / f"{name}.yaml", overrides=dict(ov))
+    m = simulate(scn, base_dir=SCENARIOS, include_timing=False).metrics["tracking_error_m"]
     assert isinstance(m, dict)
     return float(m["mean"])
 

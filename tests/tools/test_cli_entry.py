@@ -11,8 +11,7 @@ from typer.testing import CliRunner
 
 from hilbench import __version__
 from hilbench.cli.app import app
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import ROOT
 
 
 def test_python_m_hilbench_version() -> None:

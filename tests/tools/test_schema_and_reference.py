@@ -19,8 +19,8 @@ from hilbench.tools.scenario_ref import (
     unit_of,
 )
 from hilbench.tools.schema import scenario_schema_text
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "gen_scenario_reference.py"
 
 

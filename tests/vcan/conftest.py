@@ -13,10 +13,8 @@ import pytest
 
 from hilbench.nodes import BenchResult, run_bench
 from hilbench.scenario import load_scenario
+from tests.helpers import HAVE_VCAN, PAPER
 
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
-HAVE_VCAN = Path("/sys/class/net/vcan0").exists()
 WHY = (
     "no vcan0 on this machine: run the vcan tier in the VM (bash scripts/test.sh) or create "
     "vcan0 (sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; "

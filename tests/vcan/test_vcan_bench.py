@@ -16,8 +16,9 @@ from hilbench.bus.factory import enlarge_socket_rcvbuf
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
+from tests.helpers import PAPER
 
-from .conftest import PAPER, Recorded
+from .conftest import Recorded
 
 QUANT_BOUND_M = 5e-5  # as tests/nodes/test_bench_vs_sim.py (derivation there)
 

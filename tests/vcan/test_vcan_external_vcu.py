@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from ..nodes.extvcu import (
+from tests.nodes.extvcu import (
     example_args,
     external_run,
     plugin_run,

@@ -11,8 +11,7 @@ import pytest
 
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
-
-from ..plant.fmu_helpers import FMU_PLANT, build_test_fmu, write_scenario
+from tests.plant.fmu_helpers import FMU_PLANT, build_test_fmu, write_scenario
 
 
 def _frames(path: Path) -> list[tuple[int, bytes]]:

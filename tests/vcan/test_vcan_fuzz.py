@@ -25,8 +25,7 @@ from hilbench.bus import Codec
 from hilbench.errors import HilbenchError
 from hilbench.nodes import BenchContext, run_bench
 from hilbench.scenario import load_scenario
-
-from ..faults.conftest import assert_nothing_lost, scenario_file
+from tests.helpers import assert_nothing_lost, scenario_file
 
 #: 1 kHz as the issue asks, bounded: a lockstep run in the VM takes minutes of wall time, and
 #: 10 000 frames are ~10 s of it -- still ~1 000 times more fuzz per simulated period than a

@@ -10,8 +10,7 @@ import yaml
 
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
-
-from .conftest import PAPER
+from tests.helpers import PAPER
 
 
 def test_auto_dilation_completes_with_zero_bench_overruns(tmp_path: Path) -> None:

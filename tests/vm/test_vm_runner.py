@@ -19,8 +19,9 @@ from types import ModuleType
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-RUNNER = REPO / "scripts" / "vm" / "run.py"
+from tests.helpers import ROOT
+
+RUNNER = ROOT / "scripts" / "vm" / "run.py"
 EXIT_CODE = 7  # the guest command's chosen exit status
 
 # Inside the VM: list vcan links and all network devices, a python-can round trip on vcan1, a
@@ -83,7 +84,7 @@ def boot() -> Iterator[BootResult]:
     )
     if check.returncode != 0:
         _unavailable(check.stderr.strip())
-    runs = REPO / "runs"
+    runs = ROOT / "runs"
     runs_existed = runs.exists()
     out_dir = runs / f".vm-test-{os.getpid()}"
     token = f"from-the-vm-{os.getpid()}"
