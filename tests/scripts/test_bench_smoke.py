@@ -1,4 +1,5 @@
-"""Smoke tests of the benchmark scripts: tiny settings, sane numbers (no timing assertions)."""
+"""Smoke tests of the benchmarks (scripts/benchmarks): tiny settings, sane numbers (no timing
+assertions)."""
 
 from __future__ import annotations
 
@@ -15,14 +16,20 @@ from tests.helpers import SCRIPTS
 
 
 def _load(name: str) -> ModuleType:
+    """``benchmarks.<name>`` (scripts/benchmarks, the package beside the scripts that run it)."""
     if str(SCRIPTS) not in sys.path:
         sys.path.insert(0, str(SCRIPTS))
-    return importlib.import_module(name)
+    return importlib.import_module(f"benchmarks.{name}")
 
 
 @pytest.fixture(scope="module")
 def bc() -> ModuleType:
-    return _load("bench_controllers")
+    return _load("controllers")
+
+
+@pytest.fixture(scope="module")
+def rp() -> ModuleType:
+    return _load("replay")
 
 
 def _check_row(row: dict[str, object], steps: int) -> None:
@@ -63,10 +70,11 @@ def test_um_ampc_row_and_profile(bc: ModuleType, solver: str, bucket: str) -> No
     assert row["verdict"] == "-"  # no target at Np 10
     prof = row["profile"]
     buckets = prof["buckets_ms_per_step"]
-    assert set(buckets) == set(bc.BUCKETS)
+    buckets_all = _load("profile").BUCKETS
+    assert set(buckets) == set(buckets_all)
     assert buckets[bucket] > 0.0
     compiled = row["kernels"] != "python"  # hilbench.kernels: the compiled QP build
-    assert buckets[bc.BUCKETS[5] if compiled else "prediction (Eq. 10-12)"] > 0.0
+    assert buckets[buckets_all[5] if compiled else "prediction (Eq. 10-12)"] > 0.0
     assert 0.0 < row["qp_cpu"]["p50_ms"] < row["cpu"]["p50_ms"]
     assert row["step_over_qp_p50"] > 1.0
     assert abs(sum(prof["share"].values()) - 1.0) < 1e-9
@@ -111,7 +119,7 @@ def test_bad_controller_is_an_argparse_error(bc: ModuleType) -> None:
 def test_dompc_solves_the_same_problem() -> None:
     pytest.importorskip("do_mpc")
     pytest.importorskip("casadi")
-    bd = _load("bench_dompc")
+    bd = _load("dompc")
     # 200 periods at 120 km/h reach the first lane change: the inputs are not trivially 0;
     # both methods: block (two spawned workers, 40-step blocks) first, then per-step
     cfg = bd.CompareConfig(scenario="paper-dlc-120", np=10, reps=1, steps=200, block=40)
@@ -139,17 +147,18 @@ def test_dompc_time_method_gives_hilbench_the_same_wall_time() -> None:
     """The time method: after each do-mpc block hilbench runs for as long, whole passes back
     to back (fresh controller each), so it makes several passes per do-mpc pass."""
     pytest.importorskip("do_mpc")
-    bd = _load("bench_dompc")
+    bd = _load("dompc")
     cfg = bd.CompareConfig(
         scenario="paper-dlc-120", np=10, reps=1, steps=60, block=20, methods=("time",)
     )
     with bd.WorkerPair() as pair:
         rows = [bd.compare(cfg, pair)]
-        scn = bd.bc.with_solver(
-            bd.bc.load_config(bd.bc.SCENARIOS["paper-dlc-120"], bd.matched_overrides(10), steps=60),
+        rp = _load("replay")
+        scn = rp.with_solver(
+            rp.load_config(rp.SCENARIOS["paper-dlc-120"], bd.matched_overrides(10), steps=60),
             "daqp",
         )
-        full = bd.bc.record(scn)
+        full = rp.record(scn)
         rec = bd.RecordedInputs(inputs=full.inputs, last=full.last)
         (p,) = pair.time_passes(scn, rec, "daqp", 1, 20)
     assert rows[0]["same_problem"] == "PASS" and rows[0]["replay_max_diff_rad"] <= 1e-9
@@ -162,7 +171,7 @@ def test_dompc_time_method_gives_hilbench_the_same_wall_time() -> None:
 @pytest.mark.slow
 def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
     pytest.importorskip("do_mpc")
-    bd = _load("bench_dompc")
+    bd = _load("dompc")
     cfg = bd.CompareConfig(scenario="followable-dlc-80", np=6, reps=2, steps=12, methods=("block",))
     with bd.WorkerPair() as pair:
         rows = [bd.compare(cfg, pair), bd.compare(cfg, pair)]
@@ -176,31 +185,30 @@ def test_dompc_worker_pair_is_reused_and_reports_errors() -> None:
         bd.compare(bd.CompareConfig(scenario="followable-dlc-80", np=6, methods=("bulk",)))
 
 
-def test_unknown_qp_backend_is_refused(bc: ModuleType) -> None:
-    scn = bc.load_config(bc.SCENARIOS["paper-dlc-120"], {}, steps=5)
+def test_unknown_qp_backend_is_refused(rp: ModuleType) -> None:
+    scn = rp.load_config(rp.SCENARIOS["paper-dlc-120"], {}, steps=5)
     with pytest.raises(ValueError, match="solver"):
-        bc.with_solver(scn, "gurobi")
+        rp.with_solver(scn, "gurobi")
 
 
 @pytest.mark.parametrize("solver", ["daqp", "osqp"])
-def test_each_backend_replays_its_own_loop(solver: str) -> None:
-    bc = _load("bench_controllers")
+def test_each_backend_replays_its_own_loop(bc: ModuleType, rp: ModuleType, solver: str) -> None:
     cfg = bc.BenchConfig(
         scenario="paper-dlc-120", controller="mpc", np=10, reps=1, steps=40, solver=solver
     )
     row = bc.run_config(cfg)
     assert row["solver"] == solver and row["failures"] == 0
-    assert row["replay_max_diff_rad"] <= bc.REPLAY_TOL_RAD  # the loop recorded with it
+    assert row["replay_max_diff_rad"] <= rp.REPLAY_TOL_RAD  # the loop recorded with it
     assert row["qp_solves"] == row["steps"] and row["iter_max"] >= 1
 
 
 def test_dompc_flat_writes_equal_the_struct_writes() -> None:
     """The reference's fast per-step writes land where do-mpc's own indexing puts them."""
     pytest.importorskip("do_mpc")
-    bd = _load("bench_dompc")
-    bc = _load("bench_controllers")
-    scn = bc.load_config(bc.SCENARIOS["paper-dlc-120"], bd.matched_overrides(6), steps=5)
-    ref = bd.DoMpcReference(bc.fresh_controller(scn), 6, 2)
+    bd = _load("dompc_reference")
+    rp = _load("replay")
+    scn = rp.load_config(rp.SCENARIOS["paper-dlc-120"], bd.matched_overrides(6), steps=5)
+    ref = bd.DoMpcReference(rp.fresh_controller(scn), 6, 2)
     rng = np.random.default_rng(1)
     ad, b, c = rng.normal(size=(6, 6)), rng.normal(size=6), rng.normal(size=6)
     psi, y = rng.normal(size=6), rng.normal(size=6)
@@ -218,7 +226,7 @@ def test_dompc_flat_writes_equal_the_struct_writes() -> None:
 @pytest.mark.slow
 def test_bench_plants_prints_every_kind(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("vehiclemodels")
-    bp = _load("bench_plants")
+    bp = _load("plants")
     bp.main(["--periods", "2", "--accuracy-s", "0.04"])
     out = capsys.readouterr().out
     for row in ("single-track (RK4 1 ms)", "commonroad-mb (RK4 2 ms)", "scipy LSODA", "dt  5.0 ms"):
