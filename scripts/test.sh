@@ -56,7 +56,7 @@ tmp=$(mktemp -d)
 tier host "$tmp/host.log" .venv/bin/pytest -q -m "not vcan" "$@"
 
 if [ -e /sys/class/net/vcan0 ]; then
-    tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan tests/nodes
+    tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 else
     before=$fail
     if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
@@ -64,7 +64,7 @@ else
         # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
         tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
             env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
-            --timeout 900 -m vcan tests/vcan tests/nodes
+            --timeout 900 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
         rc=$?
         if [ $rc -eq 3 ] && [ "${CI:-}" != "true" ]; then
             echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"

@@ -1,4 +1,5 @@
-"""Bus factory: virtual back-to-back, socketcan refusal, udp-netns in a private namespace."""
+"""Bus factory: socketcan refusal, udp-netns in a private namespace (the behaviour every backend
+shares, back to back: tests/bus/test_backends.py)."""
 
 from __future__ import annotations
 
@@ -8,12 +9,9 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-import can
 import pytest
 
 from hilbench.bus import (
-    Codec,
-    VcuTargetAngle,
     detect_default_interface,
     netns_available,
     netns_exec_prefix,
@@ -54,27 +52,6 @@ def no_leftover_namespaces() -> Iterator[None]:
     yield
     if netns_available()[0]:
         assert set(list_netns()) == before
-
-
-def test_virtual_back_to_back() -> None:
-    a = open_bus("virtual", "hilbench-test-b2b")
-    b = open_bus("virtual", "hilbench-test-b2b")
-    other = open_bus("virtual", "hilbench-test-other")
-    try:
-        codec = Codec()
-        classic = can.Message(arbitration_id=0x123, is_extended_id=False, data=b"\x01\x02")
-        fd = codec.encode(VcuTargetAngle(3, 0.02, 1.0))
-        a.send(classic)
-        a.send(fd)
-        r1, r2 = b.recv(1.0), b.recv(1.0)
-        assert r1 is not None and r2 is not None
-        assert (r1.arbitration_id, bytes(r1.data)) == (0x123, b"\x01\x02")
-        assert r2.is_fd and bytes(r2.data) == bytes(fd.data)
-        assert a.recv(0.05) is None  # no own echo by default
-        assert other.recv(0.05) is None  # channels are separate
-    finally:
-        for bus in (a, b, other):
-            bus.shutdown()
 
 
 def test_unknown_interface() -> None:

@@ -32,23 +32,16 @@ def _frame(i: int, data: bytes = b"\x01") -> can.Message:
 
 
 def test_filters_apply_at_delivery(buses: list[InProcessBus]) -> None:
-    tx, rx, all_ = (_open(buses, "hilbench-test-filt") for _ in range(3))
+    """A filtered-out frame never reaches the reader's queue (what it receives:
+    tests/bus/test_backends.py)."""
+    tx, rx = _open(buses, "hilbench-test-filt"), _open(buses, "hilbench-test-filt")
     rx.set_filters([{"can_id": 0x100, "can_mask": 0x7FF, "extended": False}])
     for i in (0x100, 0x101, 0x100):
         tx.send(_frame(i))
     assert rx._queue.qsize() == 2  # the 0x101 frame never reached its queue
-    got = [rx.recv(0.1), rx.recv(0.1), rx.recv(0.01)]
-    assert [None if m is None else m.arbitration_id for m in got] == [0x100, 0x100, None]
-    assert [all_.recv(0.1).arbitration_id for _ in range(3)] == [0x100, 0x101, 0x100]  # type: ignore[union-attr]
 
 
-def test_mask_filters_use_python_can_rule(buses: list[InProcessBus]) -> None:
-    tx, rx = _open(buses, "hilbench-test-mask"), _open(buses, "hilbench-test-mask")
-    rx.set_filters([{"can_id": 0x100, "can_mask": 0x700}])  # 0x100..0x1FF, any id kind
-    for i in (0x0FF, 0x1AB, 0x200):
-        tx.send(_frame(i))
-    m = rx.recv(0.1)
-    assert m is not None and m.arbitration_id == 0x1AB and rx.recv(0.01) is None
+def test_only_exact_filters_are_delivered_by_id() -> None:
     assert exact_ids([{"can_id": 0x100, "can_mask": 0x700}]) is None
     assert exact_ids([{"can_id": 0x5, "can_mask": 0x7FF, "extended": False}]) == frozenset(
         {(5, False)}
@@ -67,15 +60,6 @@ def test_one_copy_per_frame_stamped_and_independent_of_the_sender(
     assert ra is rb and ra is not sent  # one copy, shared by the receivers
     assert ra.is_fd and ra.bitrate_switch and ra.is_rx and ra.channel == "hilbench-test-copy"
     assert bytes(ra.data) != bytes(sent.data) and ra.timestamp > 0
-
-
-def test_own_messages_and_separate_channels(buses: list[InProcessBus]) -> None:
-    a = _open(buses, "hilbench-test-own", receive_own_messages=True)
-    other = _open(buses, "hilbench-test-own-2")
-    a.send(_frame(0x10))
-    echo = a.recv(0.1)
-    assert echo is not None and echo.arbitration_id == 0x10 and not echo.is_rx
-    assert other.recv(0.01) is None
 
 
 def test_one_total_order_for_concurrent_senders(buses: list[InProcessBus]) -> None:
