@@ -18,9 +18,7 @@ from hilbench.errors import ConfigError, NodeError
 from hilbench.nodes import affinity, runtime
 from hilbench.nodes.base import MISS_LOG, Node, Received
 from hilbench.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
+from tests.helpers import PAPER, ROOT
 
 
 class _Partial(Node):
