@@ -1,4 +1,4 @@
-"""``hilbench schema``: the JSON schema of a scenario file."""
+"""``hilbench schema``: the JSON schema of a scenario file (``--metrics``: of metrics.json)."""
 
 from __future__ import annotations
 
@@ -15,14 +15,17 @@ __all__ = ["schema"]
 SchemaOutOpt = Annotated[
     Path | None, typer.Option("--out", "-o", help="Write to this file instead of stdout.")
 ]
+MetricsOpt = Annotated[
+    bool, typer.Option("--metrics", help="The schema of metrics.json instead of a scenario's.")
+]
 
 
 @guarded
-def schema(*, out: SchemaOutOpt = None) -> None:
+def schema(*, out: SchemaOutOpt = None, metrics: MetricsOpt = False) -> None:
     """Print the JSON schema of the scenario model (sorted keys; for editors and CI checks)."""
-    from hilbench.tools.schema import scenario_schema_text
+    from hilbench.tools.schema import metrics_schema_text, scenario_schema_text
 
-    text = scenario_schema_text()
+    text = metrics_schema_text() if metrics else scenario_schema_text()
     if out is None or str(out) == "-":
         typer.echo(text, nl=False)
         return

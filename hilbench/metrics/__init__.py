@@ -1,6 +1,7 @@
 """hilbench.metrics: streaming, memory-flat run metrics (docs/metrics.md)."""
 
 from hilbench.metrics.accumulator import MetricsAccumulator, SteadyStateModel
+from hilbench.metrics.model import RunMetrics, build_run_metrics
 from hilbench.metrics.output import (
     SIGNIFICANT_DIGITS,
     metrics_json,
@@ -15,8 +16,10 @@ __all__ = [
     "CompensatedSum",
     "MetricsAccumulator",
     "QuantileSketch",
+    "RunMetrics",
     "RunningStats",
     "SteadyStateModel",
+    "build_run_metrics",
     "metrics_json",
     "round_floats",
     "write_metrics_json",

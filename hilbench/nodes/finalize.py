@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from hilbench.bus.codec import Codec
-from hilbench.metrics import write_metrics_json
+from hilbench.metrics import build_run_metrics, write_metrics_json
 from hilbench.nodes.external import external_report
 from hilbench.realtime.attribution import Miss, attribute
 from hilbench.realtime.probe import ProbeReport
@@ -39,17 +39,28 @@ def _int_or_none(stats: dict[str, Any] | None, key: str) -> int | None:
     return int(stats[key])
 
 
-def decode_run(
+@dataclasses.dataclass(frozen=True)
+class _Decoded:
+    """What bus.log (and vcu.csv) give: the parts of :func:`build_run_metrics` they know."""
+
+    accumulated: dict[str, object]
+    bus: dict[str, object]
+    tau_recovery: dict[str, object]
+    faults: dict[str, object]
+    controller_guard: dict[str, object] | None
+    decoder: LogDecoder
+
+
+def _decode(
     log: Path,
     scn: Scenario,
     *,
     out_dir: Path | None,
-    vcu_csv: Path | None = None,
-    include_timing: bool = True,
-    codec: Codec | None = None,
-    vcu_stats: dict[str, Any] | None = None,
-) -> tuple[dict[str, object], LogDecoder]:
-    """Metrics (and trace.csv into ``out_dir``) of the run recorded in ``log``."""
+    vcu_csv: Path | None,
+    include_timing: bool,
+    codec: Codec | None,
+    vcu_stats: dict[str, Any] | None,
+) -> _Decoded:
     params = VehicleParams.from_config(scn.vehicle)
     track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
     dec = LogDecoder(scn.ts_s, codec=codec)
@@ -64,34 +75,63 @@ def decode_run(
                 nxt = next(infos, None)
             info = nxt[1] if nxt is not None and nxt[0] == r.k else None
             rec.add(dataclasses.replace(r, controller=info))
-        result = rec.result(controller=controller_label(scn), seed=scn.seed)
+        accumulated = rec.result(controller=controller_label(scn), seed=scn.seed)
     st = dec.stats
     common = sorted(set(st.recovered_delays) & set(st.drawn_delays))
     errs = [abs(st.recovered_delays[s] - st.drawn_delays[s]) for s in common]
-    result["bus"] = {
-        "frames": st.frames,
-        "foreign_frames": st.foreign,
-        "crc_errors": st.crc_errors,
-        "counter_errors": st.counter_errors,
-        "truncated_lines": st.truncated_lines,
-        "frames_by_name": dict(sorted(st.by_name.items())),
-    }
-    result["tau_recovery"] = {
-        "commands": len(common),
-        "max_abs_error_s": max(errs) if errs else None,
-    }
-    result["faults"] = faults_block(
-        injected=st.injected,
-        rejected_crc=st.rejected_crc,
-        rejected_counter=st.rejected_counter,
-        safe_reactions=st.safe_reactions,
-        command_fallbacks=_int_or_none(vcu_stats, "command_fallbacks"),
-        state_holds=_int_or_none(vcu_stats, "state_holds"),
-    )
     guard = (vcu_stats or {}).get("controller_guard")
-    if isinstance(guard, dict):
-        result["controller_guard"] = guard
-    return result, dec
+    return _Decoded(
+        accumulated=accumulated,
+        bus={
+            "frames": st.frames,
+            "foreign_frames": st.foreign,
+            "crc_errors": st.crc_errors,
+            "counter_errors": st.counter_errors,
+            "truncated_lines": st.truncated_lines,
+            "frames_by_name": dict(sorted(st.by_name.items())),
+        },
+        tau_recovery={"commands": len(common), "max_abs_error_s": max(errs) if errs else None},
+        faults=faults_block(
+            injected=st.injected,
+            rejected_crc=st.rejected_crc,
+            rejected_counter=st.rejected_counter,
+            safe_reactions=st.safe_reactions,
+            command_fallbacks=_int_or_none(vcu_stats, "command_fallbacks"),
+            state_holds=_int_or_none(vcu_stats, "state_holds"),
+        ),
+        controller_guard=guard if isinstance(guard, dict) else None,
+        decoder=dec,
+    )
+
+
+def decode_run(
+    log: Path,
+    scn: Scenario,
+    *,
+    out_dir: Path | None,
+    vcu_csv: Path | None = None,
+    include_timing: bool = True,
+    codec: Codec | None = None,
+    vcu_stats: dict[str, Any] | None = None,
+) -> tuple[dict[str, object], LogDecoder]:
+    """Metrics (and trace.csv into ``out_dir``) of the run recorded in ``log``."""
+    d = _decode(
+        log,
+        scn,
+        out_dir=out_dir,
+        vcu_csv=vcu_csv,
+        include_timing=include_timing,
+        codec=codec,
+        vcu_stats=vcu_stats,
+    )
+    metrics = build_run_metrics(
+        d.accumulated,
+        faults=d.faults,
+        controller_guard=d.controller_guard,
+        bus=d.bus,
+        tau_recovery=d.tau_recovery,
+    )
+    return metrics.as_dict(), d.decoder
 
 
 def finalize_run(
@@ -115,7 +155,7 @@ def finalize_run(
     ``bridge`` (a python-can interface's :class:`~hilbench.bus.bridge.BusBridge`) goes to
     ``bus.bridge``.
     """
-    result, _ = decode_run(
+    d = _decode(
         out_dir / "bus.log",
         scn,
         out_dir=out_dir,
@@ -124,18 +164,6 @@ def finalize_run(
         codec=codec,
         vcu_stats=node_stats.get("vcu"),
     )
-    result["complete"] = failure is None
-    if failure is not None:
-        result["failure"] = failure
-    bus = result["bus"]
-    assert isinstance(bus, dict)
-    bus["interface"] = interface
-    bus["clock"] = scn.clock.mode
-    if bridge is not None:
-        bus["bridge"] = bridge
-    if "vcu" in scn.bus.external:
-        result["controller"] = "external"  # the scenario's controller did not run
-        result["external_vcu"] = external_report(out_dir / "bus.log", scn, codec=codec)
     nodes = {}
     for role, s in sorted(node_stats.items()):
         keep = dict(s)
@@ -145,10 +173,31 @@ def finalize_run(
             keep.pop("release_error_ms", None)
             keep.pop("run_wall_s", None)
         nodes[role] = keep
-    bus["nodes"] = nodes
-    result["deadline_misses"] = sum(int(s.get("deadline_misses", 0)) for s in nodes.values())
-    if scn.clock.mode == "realtime":
-        result["realtime"] = realtime_section(node_stats, probe, calibration, scn)
+    external = "vcu" in scn.bus.external  # the scenario's controller did not run
+    metrics = build_run_metrics(
+        d.accumulated,
+        faults=d.faults,
+        complete=failure is None,
+        failure=failure,
+        controller="external" if external else None,
+        deadline_misses=sum(int(s.get("deadline_misses", 0)) for s in nodes.values()),
+        controller_guard=d.controller_guard,
+        bus={
+            **d.bus,
+            "interface": interface,
+            "clock": scn.clock.mode,
+            "bridge": bridge,
+            "nodes": nodes,
+        },
+        tau_recovery=d.tau_recovery,
+        external_vcu=external_report(out_dir / "bus.log", scn, codec=codec) if external else None,
+        realtime=(
+            realtime_section(node_stats, probe, calibration, scn)
+            if scn.clock.mode == "realtime"
+            else None
+        ),
+    )
+    result = metrics.as_dict()
     write_metrics_json(out_dir / "metrics.json", result)
     return result
 

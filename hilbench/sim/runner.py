@@ -27,7 +27,7 @@ from hilbench.delay.distributions import ConstantDelay, DelaySampler, NoDelay, T
 from hilbench.errors import BusError, ConfigError
 from hilbench.faults.inject import FaultInjector
 from hilbench.limits import PERIODS
-from hilbench.metrics import write_metrics_json
+from hilbench.metrics import build_run_metrics, write_metrics_json
 from hilbench.plant import PlantError, Pose, make_plant
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.sim.cores import GatewayCore, LatchEvent, SbwPlantCore, VcuCore, sendable
@@ -328,23 +328,25 @@ def simulate(
             )
             if progress is not None:
                 progress(k + 1, n_max)
-        result = rec.result(controller=controller_label(scn), seed=scn.seed)
+        accumulated = rec.result(controller=controller_label(scn), seed=scn.seed)
         steps = rec.steps
-    result["relaxations"] = int(getattr(vcu.controller, "relaxations", 0))
-    if isinstance(vcu.controller, GuardedController):
-        result["controller_guard"] = vcu.controller.report()
-    result["complete"] = failure is None
-    if failure is not None:
-        result["failure"] = str(failure)
     rej_crc, rej_counter, safe, _ = sbw.fault_state()
-    result["faults"] = faults_block(
-        injected=gw.injected,
-        rejected_crc=rej_crc,
-        rejected_counter=rej_counter,
-        safe_reactions=safe,
-        command_fallbacks=vcu.fallbacks,
-        state_holds=vcu.holds,
-    )
+    guarded = vcu.controller if isinstance(vcu.controller, GuardedController) else None
+    result = build_run_metrics(
+        accumulated,
+        faults=faults_block(
+            injected=gw.injected,
+            rejected_crc=rej_crc,
+            rejected_counter=rej_counter,
+            safe_reactions=safe,
+            command_fallbacks=vcu.fallbacks,
+            state_holds=vcu.holds,
+        ),
+        complete=failure is None,
+        failure=None if failure is None else str(failure),
+        relaxations=int(getattr(vcu.controller, "relaxations", 0)),
+        controller_guard=None if guarded is None else guarded.report(),
+    ).as_dict()
     if out_dir is not None:
         write_metrics_json(out_dir / "metrics.json", result)
     if failure is not None:

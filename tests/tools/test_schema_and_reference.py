@@ -92,3 +92,22 @@ def test_generator_check_exit_code(tmp_path: Path, stale: bool) -> None:
         check=False,
     )
     assert proc.returncode == (1 if stale else 0), proc.stderr
+
+
+def test_schema_metrics_prints_the_run_metrics_schema(tmp_path: Path) -> None:
+    from hilbench.metrics.model import RunMetrics
+    from hilbench.tools.schema import metrics_schema_text
+
+    res = CliRunner().invoke(app, ["schema", "--metrics"])
+    assert res.exit_code == 0, res.output
+    assert res.output == metrics_schema_text()
+    schema = json.loads(res.output)
+    assert schema["title"] == "hilbench metrics"
+    assert set(schema["properties"]) == set(RunMetrics.model_fields)
+    assert schema["additionalProperties"] is False
+    assert {"controller", "sections", "faults", "delay_s"} <= set(schema["required"])
+    assert not {"bus", "relaxations", "tau_recovery", "realtime"} & set(schema["required"])
+    out = tmp_path / "metrics.schema.json"
+    res = CliRunner().invoke(app, ["schema", "--metrics", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert out.read_text() == metrics_schema_text()
