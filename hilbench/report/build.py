@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from matplotlib.figure import Figure
 
-from hilbench.errors import ConfigError, HilbenchError
+from hilbench.errors import ConfigError, HilbenchError, InputError
 from hilbench.experiments.matrix import cell_name
 from hilbench.experiments.results import (
     KEY_COLUMNS,
@@ -22,6 +23,7 @@ from hilbench.experiments.results import (
     pct_significance,
 )
 from hilbench.experiments.stats import COMPARE_METRICS
+from hilbench.metrics.model import RunMetrics
 from hilbench.report.figures import (
     fig_convergence,
     fig_delay_histograms,
@@ -121,17 +123,33 @@ def _headline(doc: Mapping[str, object]) -> tuple[str, object]:
     else the first distribution at the largest peak."""
     meta = doc.get("meta")
     matrix = meta.get("matrix") if isinstance(meta, Mapping) else None
-    if not isinstance(matrix, Mapping):
+    if not isinstance(meta, Mapping) or not isinstance(matrix, Mapping):
         raise ConfigError("results.json: no meta.matrix")
     dists = list(matrix["distributions"])
     peaks = list(matrix["peaks_ts"])
     try:
-        scn = load_scenario(Path(str(meta["scenario"])))  # type: ignore[index]
+        scn = load_scenario(Path(str(meta["scenario"])))
         if scn.delay.kind in dists and scn.delay.peak_ts in peaks:
             return scn.delay.kind, next(p for p in peaks if p == scn.delay.peak_ts)
     except HilbenchError:
         pass
     return dists[0], max(peaks)
+
+
+def _records(doc: Mapping[str, object], key: str) -> list[Mapping[str, Any]]:
+    """The objects of the list ``doc[key]`` of a results.json (anything else left out)."""
+    items = doc[key]
+    return [r for r in items if isinstance(r, Mapping)] if isinstance(items, list) else []
+
+
+def _meta_runs(
+    doc: Mapping[str, object],
+) -> tuple[Mapping[str, Any], list[Mapping[str, Any]]]:
+    """``meta`` and ``runs`` of a compare or sweep results.json."""
+    meta = doc["meta"]
+    if not isinstance(meta, Mapping):
+        raise ConfigError("results.json: no meta")
+    return meta, _records(doc, "runs")
 
 
 def _echo_sets(page: _Page, sets: object) -> None:
@@ -144,12 +162,9 @@ def build_compare_report(
     doc: Mapping[str, object], out_dir: Path, *, formats: Formats = ("png", "svg")
 ) -> Path:
     """Figures and ``report.html`` of a ``hilbench compare`` result (``results.json``)."""
-    meta = doc["meta"]
-    if not isinstance(meta, Mapping):
-        raise ConfigError("results.json: no meta")
+    meta, runs = _meta_runs(doc)
     matrix = meta["matrix"]
-    runs = [r for r in doc["runs"] if isinstance(r, Mapping)]  # type: ignore[attr-defined]
-    table = [r for r in doc["table"] if isinstance(r, Mapping)]  # type: ignore[attr-defined]
+    table = _records(doc, "table")
     baseline = str(matrix["baseline"])
     ctrls = list(matrix["controllers"])
     dists = list(matrix["distributions"])
@@ -174,9 +189,9 @@ def build_compare_report(
         if r.get("run_dir")
     }
 
-    def rep_dir(d: str, p: object, c: str) -> Path | None:
+    def rep_dir(d: str, p: Any, c: str) -> Path | None:
         run = rep.get((d, p, c))
-        return None if run is None else _run_dir(out_dir, run, cell_name(d, p, c))  # type: ignore[arg-type]
+        return None if run is None else _run_dir(out_dir, run, cell_name(d, p, c))
 
     h.heading(f"Headline: {dist0} delay, peak {peak0} Ts")
     head_rows = [r for r in table if r["distribution"] == dist0 and r["peak_ts"] == peak0]
@@ -268,18 +283,30 @@ def build_compare_report(
     return page.html.write(out_dir / "report.html")
 
 
-def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Path:
-    """Figures and ``report.html`` of one ``hilbench sim`` run directory."""
+def _load_metrics(path: Path) -> RunMetrics:
+    """metrics.json through its model; a file that does not fit it is an InputError."""
+    from pydantic import ValidationError
+
     from hilbench.limits import read_json_input
 
+    try:
+        return RunMetrics.model_validate(read_json_input(path, "metrics.json"))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        raise InputError(f"{path}: not a hilbench metrics.json: {where}: {err['msg']}") from None
+
+
+def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Path:
+    """Figures and ``report.html`` of one ``hilbench sim`` or ``hilbench run`` directory."""
     mpath = run_dir / "metrics.json"
     if not mpath.is_file() or not (run_dir / "trace.csv").is_file():
         raise ConfigError(f"{run_dir}: expected a run directory with metrics.json and trace.csv")
-    metrics = read_json_input(mpath, "metrics.json")
+    metrics = _load_metrics(mpath)
     tr = load_trace(run_dir / "trace.csv")
     scn = _scenario(run_dir)
     name = scn.name if scn else run_dir.name
-    ctrl = str(metrics.get("controller"))
+    ctrl = metrics.controller
     page = _Page(f"hilbench run: {name}", run_dir, formats)
     h = page.html
     if scn is not None:
@@ -290,58 +317,49 @@ def build_run_report(run_dir: Path, *, formats: Formats = ("png", "svg")) -> Pat
         )
     if (run_dir / "scenario.yaml").is_file():
         _echo_sets(page, set_lines((run_dir / "scenario.yaml").read_text(encoding="utf-8")))
-    km = key_metrics(metrics)
+    km = key_metrics(metrics.as_dict())
     h.table(  # the rows metrics.json has (a bench run has no relaxations, a sim no bus)
         ["metric", "value"],
         [[c, f"{km[c]:.6g}"] for c, _, _ in KEY_COLUMNS if km[c] is not None],
     )
-    bus = metrics.get("bus")
-    if isinstance(bus, Mapping):
+    bus = metrics.bus
+    if bus is not None:
         h.heading("Bus")
-        rows = [
-            [label, bus.get(key)]
-            for key, label in (
-                ("interface", "interface"),
-                ("clock", "clock"),
-                ("frames", "frames in bus.log"),
-                ("crc_errors", "CRC errors"),
-                ("counter_errors", "alive-counter errors"),
-                ("foreign_frames", "foreign frames"),
+        rows: list[list[object]] = [
+            [label, value]
+            for label, value in (
+                ("interface", bus.interface),
+                ("clock", bus.clock),
+                ("frames in bus.log", bus.frames),
+                ("CRC errors", bus.crc_errors),
+                ("alive-counter errors", bus.counter_errors),
+                ("foreign frames", bus.foreign_frames),
             )
-            if key in bus
+            if value is not None
         ]
         h.table(["", "value"], rows)
-        by_name = bus.get("frames_by_name")
-        if isinstance(by_name, Mapping):
-            h.table(["frame", "count"], [[k, v] for k, v in sorted(by_name.items())])
-    secs = metrics.get("sections")
-    if isinstance(secs, Mapping):
-        rows = []
-        for sname, s in secs.items():
-            if isinstance(s, Mapping):
-                rows.append(
-                    [
-                        sname,
-                        s.get("samples"),
-                        *(
-                            _fmt(s.get(k))
-                            for k in ("mean", "peak", "rms", "yaw_rate_mean", "sideslip_mean")
-                        ),
-                    ]
-                )
-        h.heading("Per section")
-        h.table(
-            [
-                "section",
-                "samples",
-                "tracking mean [m]",
-                "peak [m]",
-                "rms [m]",
-                "yaw-rate mean [rad/s]",
-                "sideslip mean [rad]",
-            ],
-            rows,
-        )
+        h.table(["frame", "count"], [[k, v] for k, v in sorted(bus.frames_by_name.items())])
+    rows = [
+        [
+            sname,
+            s.samples,
+            *(_fmt(v) for v in (s.mean, s.peak, s.rms, s.yaw_rate_mean, s.sideslip_mean)),
+        ]
+        for sname, s in metrics.sections.items()
+    ]
+    h.heading("Per section")
+    h.table(
+        [
+            "section",
+            "samples",
+            "tracking mean [m]",
+            "peak [m]",
+            "rms [m]",
+            "yaw-rate mean [rad/s]",
+            "sideslip mean [rad]",
+        ],
+        rows,
+    )
     h.heading("Figures")
     page.add(
         fig_traces({ctrl: tr}, title=f"{name}: Fig. 13-16 signals"),
@@ -377,11 +395,8 @@ def build_sweep_report(
     doc: Mapping[str, object], out_dir: Path, *, formats: Formats = ("png", "svg")
 ) -> Path:
     """Figures and ``report.html`` of a ``hilbench sweep`` result."""
-    meta = doc["meta"]
-    if not isinstance(meta, Mapping):
-        raise ConfigError("results.json: no meta")
+    meta, runs = _meta_runs(doc)
     params = [str(p) for p in meta["params"]]
-    runs = [r for r in doc["runs"] if isinstance(r, Mapping)]  # type: ignore[attr-defined]
     page = _Page(f"hilbench sweep: {meta.get('name') or meta['sweep']}", out_dir, formats)
     h = page.html
     h.paragraph(f"{len(runs)} runs of {meta['scenario']}; parameters {', '.join(params)}.")
@@ -433,7 +448,7 @@ def build_tune_report(
     doc: Mapping[str, object], out_dir: Path, *, formats: Formats = ("png", "svg")
 ) -> Path:
     """Convergence figure (Fig. 12) and ``report.html`` of a ``hilbench tune`` result."""
-    hist = [h for h in doc["history"] if isinstance(h, Mapping)]  # type: ignore[attr-defined]
+    hist = _records(doc, "history")
     page = _Page(f"hilbench tune: {doc.get('scenario')}", out_dir, formats)
     best = doc.get("best")
     if isinstance(best, Mapping):

@@ -22,8 +22,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.transforms import blended_transform_factory
 
@@ -133,26 +135,31 @@ def fig_output_vs_peak(traces: Mapping[str, Trace], *, title: str) -> Figure:
     for i, (name, tr) in enumerate(traces.items()):
         ax.plot(tr["x"], DEG * tr["cmd"], color=f"C{i}", lw=1.0, label=name)
     ax.set_xlim(*_track_window(traces))
-    ax.set_xlabel("longitudinal position x [m]")
-    ax.set_ylabel("target front-wheel angle [deg]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=10)
+    _label(ax, "longitudinal position x [m]", "target front-wheel angle [deg]", title)
     return fig
 
 
+def _label(ax: Axes, xlabel: str, ylabel: str, title: str) -> None:
+    """Axis labels, a light grid, the legend and the title of a one-axes figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+
+
 def _errorbar(
-    ax: object, xs: Sequence[float], entries: Sequence[Mapping[str, object]], **kw: object
+    ax: Axes, xs: Sequence[float], entries: Sequence[Mapping[str, object]], **kw: Any
 ) -> None:
     means = [_num(e.get("mean")) for e in entries]
     err = [
         _num(e.get("hi")) - m if math.isfinite(_num(e.get("hi"))) else 0.0
         for e, m in zip(entries, means, strict=True)
     ]
-    ax.errorbar(xs, means, yerr=err, capsize=3, marker="o", ms=4, **kw)  # type: ignore[attr-defined]
+    ax.errorbar(xs, means, yerr=err, capsize=3, marker="o", ms=4, **kw)
 
 
-def fig_errors_vs_peak(table: Sequence[Mapping[str, object]], *, title: str) -> Figure:
+def fig_errors_vs_peak(table: Sequence[Mapping[str, Any]], *, title: str) -> Figure:
     """Fig. 5: mean tracking error and mean yaw-rate error (with 95 % t-intervals over seeds)
     against the delay peak, one column per distribution, one line per controller."""
     dists = list(dict.fromkeys(str(r["distribution"]) for r in table))
@@ -169,8 +176,8 @@ def fig_errors_vs_peak(table: Sequence[Mapping[str, object]], *, title: str) -> 
             ax = axes[row_i, j]
             for i, ctrl in enumerate(ctrls):
                 rows = [r for r in table if r["distribution"] == dist and r["controller"] == ctrl]
-                xs = [float(r["peak_ts"]) for r in rows]  # type: ignore[arg-type]
-                ents = [r[key]["value"] for r in rows]  # type: ignore[index]
+                xs = [float(r["peak_ts"]) for r in rows]
+                ents = [r[key]["value"] for r in rows]
                 _errorbar(ax, xs, ents, color=_color(ctrl, i), label=ctrl)
             ax.set_xlabel("delay peak [Ts]")
             ax.grid(alpha=0.3)
@@ -184,7 +191,7 @@ def fig_errors_vs_peak(table: Sequence[Mapping[str, object]], *, title: str) -> 
 
 
 def fig_percent(
-    rows: Sequence[Mapping[str, object]],
+    rows: Sequence[Mapping[str, Any]],
     metrics: Sequence[tuple[str, str]],
     *,
     baseline: str,
@@ -200,7 +207,7 @@ def fig_percent(
         xs = np.arange(len(metrics)) + (i - (len(ctrls) - 1) / 2) * width
         means, errs = [], []
         for key, _ in metrics:
-            pct = r[key]["pct"] if isinstance(r.get(key), Mapping) else None  # type: ignore[index]
+            pct = r[key]["pct"] if isinstance(r.get(key), Mapping) else None
             m = pct.get("mean") if isinstance(pct, Mapping) else None
             hi = pct.get("hi") if isinstance(pct, Mapping) else None
             means.append(float(m) if isinstance(m, int | float) else math.nan)
@@ -345,7 +352,7 @@ def fig_timeline(traces: Mapping[str, Trace], *, periods: int = 16, title: str) 
 
 
 def fig_horizon(
-    rows: Sequence[Mapping[str, object]], traces: Mapping[str, Trace], *, param: str, title: str
+    rows: Sequence[Mapping[str, Any]], traces: Mapping[str, Trace], *, param: str, title: str
 ) -> Figure:
     """Fig. 7: (a) lateral position for each Np, (b) mean tracking and yaw-rate error and
     (c) solver time p50 against Np. ``rows``: sweep rows with ``param`` and ``metrics``."""
@@ -367,7 +374,7 @@ def fig_horizon(
         m = r["metrics"]
         if not isinstance(m, Mapping):
             continue
-        xs.append(float(r[param]))  # type: ignore[arg-type]
+        xs.append(float(r[param]))
         te.append(_get(m, "tracking_error_m", "mean"))
         ye.append(_get(m, "yaw_rate_error_rad_s", "mean"))
         sp.append(_get(m, "solver_ms", "p50"))
@@ -395,7 +402,7 @@ def _get(m: Mapping[str, object], group: str, stat: str) -> float:
 
 
 def fig_sweep(
-    rows: Sequence[Mapping[str, object]], *, param: str, group: str | None, title: str
+    rows: Sequence[Mapping[str, Any]], *, param: str, group: str | None, title: str
 ) -> Figure:
     """Mean tracking, yaw-rate and sideslip error against ``param`` (one line per ``group``)."""
     fig = Figure(figsize=(9.0, 3.4), layout="constrained")
@@ -416,7 +423,7 @@ def fig_sweep(
             for r in sel:
                 m = r.get("metrics")
                 if isinstance(m, Mapping):
-                    pts.setdefault(float(r[param]), []).append(_get(m, grp, stat))  # type: ignore[arg-type]
+                    pts.setdefault(float(r[param]), []).append(_get(m, grp, stat))
             xs = sorted(pts)
             ax.plot(xs, [float(np.nanmean(pts[x])) for x in xs], "o-", color=_color(g, i), label=g)
         ax.set_xlabel(param)
@@ -428,19 +435,15 @@ def fig_sweep(
     return fig
 
 
-def fig_convergence(history: Sequence[Mapping[str, object]], *, title: str) -> Figure:
+def fig_convergence(history: Sequence[Mapping[str, Any]], *, title: str) -> Figure:
     """Fig. 12: global-best and swarm-mean fitness per PSO iteration (1.0 = start point)."""
     fig = Figure(figsize=(7.0, 3.4), layout="constrained")
     ax = fig.subplots()
-    it = [int(h["iteration"]) for h in history]  # type: ignore[call-overload]
-    best = [float(h["best"]) for h in history]  # type: ignore[arg-type]
+    it = [int(h["iteration"]) for h in history]
+    best = [float(h["best"]) for h in history]
     mean = [_num(h.get("mean")) for h in history]
     ax.plot(it, best, "o-", label="global best")
     ax.plot(it, mean, "s--", alpha=0.6, label="swarm mean")
     ax.axhline(1.0, color="k", lw=0.8, ls=":", label="scenario's coefficients")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("normalised fitness (Eq. 9)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=10)
+    _label(ax, "iteration", "normalised fitness (Eq. 9)", title)
     return fig

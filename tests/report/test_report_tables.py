@@ -121,3 +121,13 @@ def test_bench_run_report_matches_its_metrics(tmp_path: Path, shots: Path) -> No
     assert width is not None and int(width.group(1)) <= 1024
     shot = screenshot(out / "report.html", shots / "bench-run-report.png", height=2400)
     assert shot.stat().st_size > 50_000
+
+
+def test_run_report_refuses_a_metrics_json_that_is_not_ours(tmp_path: Path) -> None:
+    from hilbench.errors import InputError
+    from hilbench.report import build_run_report
+
+    (tmp_path / "metrics.json").write_text('{"controller": "mpc", "seed": 1}\n')
+    (tmp_path / "trace.csv").write_text("k\n")
+    with pytest.raises(InputError, match=r"not a hilbench metrics.json: track: Field required"):
+        build_run_report(tmp_path, formats=("png",))
