@@ -1,4 +1,4 @@
-"""candump ``-L`` log files: a streaming writer (a ``can.Listener``) and a reader.
+"""candump ``-L`` log files: a streaming writer (a ``can.Listener``) and the one reader.
 
 One line per frame, exactly as can-utils' ``candump -L`` writes it::
 
@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import re
 import threading
-from collections.abc import Callable, Iterator
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
 from io import TextIOWrapper
 from pathlib import Path
 from types import TracebackType
@@ -32,8 +33,10 @@ from hilbench.limits import LOG_MB, open_input
 __all__ = [
     "VIRTUAL_EPOCH_S",
     "CandumpLogWriter",
+    "CandumpParser",
     "check_candump_line",
     "format_candump_line",
+    "parse_candump_lines",
     "read_candump_log",
 ]
 
@@ -210,53 +213,73 @@ def check_candump_line(line: str) -> str | None:
     return None
 
 
-class _CheckedLines:
-    """The lines of a candump log, each checked (:func:`check_candump_line`): a malformed line
-    is an InputError naming the file and the line number.  Blank lines are skipped."""
+class _Feed:
+    """The one line python-can's reader is to parse next (it asks only after each frame)."""
 
-    def __init__(self, lines: Iterator[str] | TextIO, path: str) -> None:
-        self._lines = lines
-        self._path = path
+    def __init__(self) -> None:
+        self.lines: deque[str] = deque()
 
     def read(self, size: int = -1) -> str:  # pragma: no cover - python-can only iterates
         raise OSError("line access only")
 
     def __iter__(self) -> Iterator[str]:
-        for n, line in enumerate(self._lines, start=1):
-            text = line.rstrip("\r\n")
-            if not text.strip():
-                continue
-            why = check_candump_line(text)
-            if why is not None:
-                shown = text if len(text) <= 60 else text[:57] + "..."
-                raise InputError(f"{self._path}: line {n}: {why}, got {shown!r}")
+        return self
+
+    def __next__(self) -> str:
+        if not self.lines:
+            raise StopIteration
+        return self.lines.popleft()
+
+    def close(self) -> None:
+        self.lines.clear()
+
+
+class CandumpParser:
+    """``candump -L`` lines to frames, one at a time: :func:`check_candump_line`, then
+    python-can's ``CanutilsLogReader`` (its stamps, channels and flags).  The one parser of
+    the package: :func:`read_candump_log` and the live view (docs/toolbox.md) use it."""
+
+    def __init__(self) -> None:
+        self._feed = _Feed()
+        self._reader: Iterator[can.Message] | None = None
+
+    def parse(self, line: str) -> can.Message | str | None:
+        """The frame of ``line``; None for a blank line; else why it is not a frame (str)."""
+        text = line.rstrip("\r\n")
+        if not text.strip():
+            return None
+        why = check_candump_line(text)
+        if why is not None:
+            return why
+        if self._reader is None:
+            self._reader = iter(CanutilsLogReader(self._feed))  # type: ignore[arg-type]
+        self._feed.lines.append(text + "\n")
+        try:
+            return next(self._reader)
+        except (ValueError, IndexError, StopIteration) as exc:  # pragma: no cover - checked
+            self._reader = None
+            self._feed.close()
+            return f"python-can cannot read it ({exc})"
+
+
+def parse_candump_lines(lines: Iterable[str]) -> Iterator[can.Message | None]:
+    """The frames of ``candump -L`` lines in order; None for each line that is not one (blank
+    lines skipped)."""
+    parser = CandumpParser()
+    for line in lines:
+        got = parser.parse(line)
+        if got is not None:
+            yield None if isinstance(got, str) else got
+
+
+def _complete_lines(fh: TextIO, on_truncated: Callable[[str], None] | None) -> Iterator[str]:
+    """The lines of ``fh`` without a last line that lacks its newline (given to
+    ``on_truncated``)."""
+    for line in fh:
+        if line.endswith("\n"):
             yield line
-
-    def close(self) -> None:
-        close = getattr(self._lines, "close", None)
-        if close is not None:
-            close()
-
-
-class _CompleteLines:
-    """A text file seen line by line, without a last line that lacks its newline."""
-
-    def __init__(self, fh: TextIO, on_truncated: Callable[[str], None] | None) -> None:
-        self._fh = fh
-        self._on_truncated = on_truncated
-
-    def read(self, size: int = -1) -> str:  # pragma: no cover - python-can only iterates
-        raise OSError("line access only")
-
-    def __iter__(self) -> Iterator[str]:
-        for line in self._fh:
-            if line.endswith("\n"):
-                yield line
-            elif self._on_truncated is not None:
-                self._on_truncated(line)
-
-    def close(self) -> None:
-        self._fh.close()
+        elif on_truncated is not None:
+            on_truncated(line)
 
 
 def read_candump_log(
@@ -265,16 +288,22 @@ def read_candump_log(
     skip_truncated: bool = False,
     on_truncated: Callable[[str], None] | None = None,
 ) -> Iterator[can.Message]:
-    """The frames of a ``candump -L`` log, in order (python-can's ``CanutilsLogReader``).
+    """The frames of a ``candump -L`` log, in order (:class:`CandumpParser`).
 
-    Streams the file; the stamps are the logged ones (s).  With ``skip_truncated`` a last
-    line without its newline (a writer killed mid-line) is skipped and passed to
-    ``on_truncated`` instead of failing the read.
+    Streams the file; the stamps are the logged ones (s).  A malformed line is an InputError
+    naming the file and the line number.  With ``skip_truncated`` a last line without its
+    newline (a writer killed mid-line) is skipped and passed to ``on_truncated`` instead of
+    failing the read.
     """
     raw = open_input(Path(path), "candump log", LOG_MB)
-    fh = TextIOWrapper(raw, encoding="ascii", errors="replace", newline="\n")
-    source: Iterator[str] | TextIO = (
-        iter(_CompleteLines(fh, on_truncated)) if skip_truncated else fh
-    )
-    with CanutilsLogReader(_CheckedLines(source, str(path))) as lines:  # type: ignore[arg-type]
-        yield from lines
+    with TextIOWrapper(raw, encoding="ascii", errors="replace", newline="\n") as fh:
+        source: Iterable[str] = _complete_lines(fh, on_truncated) if skip_truncated else fh
+        parser = CandumpParser()
+        for n, line in enumerate(source, start=1):
+            got = parser.parse(line)
+            if isinstance(got, str):
+                text = line.rstrip("\r\n")
+                shown = text if len(text) <= 60 else text[:57] + "..."
+                raise InputError(f"{path}: line {n}: {got}, got {shown!r}")
+            if got is not None:
+                yield got

@@ -28,7 +28,6 @@ if TYPE_CHECKING:
         MAX_CHANNEL,
         LogSummary,
         assign_channels,
-        iter_log,
         parse_channel_map,
         scan_log,
     )
@@ -51,7 +50,6 @@ _WHERE = {
     "MAX_CHANNEL": "logscan",
     "LogSummary": "logscan",
     "assign_channels": "logscan",
-    "iter_log": "logscan",
     "parse_channel_map": "logscan",
     "scan_log": "logscan",
     "FIXED_COLUMNS": "signals_csv",
@@ -84,7 +82,6 @@ __all__ = [
     "assign_channels",
     "default_out_path",
     "export_log",
-    "iter_log",
     "load_names_database",
     "parse_channel_map",
     "scan_log",

@@ -41,6 +41,7 @@ from cantools.database.errors import UnsupportedDatabaseFormatError
 
 from hilbench import __version__
 from hilbench.bus.codec import DEFAULT_DBC
+from hilbench.bus.log import read_candump_log
 from hilbench.errors import ConfigError, InputError
 from hilbench.limits import DBC_MB, open_input
 from hilbench.tools.asc import CanoeAscWriter
@@ -48,7 +49,6 @@ from hilbench.tools.logscan import (
     LogSummary,
     assign_channels,
     interface_of,
-    iter_log,
     scan_log,
 )
 from hilbench.tools.signals_csv import SignalCsvWriter
@@ -332,7 +332,7 @@ def export_log(
     frames = 0
     ok = stopped = False
     try:
-        for msg in iter_log(log):
+        for msg in read_candump_log(log):
             if not (fmt is ExportFormat.CSV and decoded):
                 msg.channel = channels.get(interface_of(msg), 1) - offset
             writer.on_message_received(msg)

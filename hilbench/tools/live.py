@@ -33,19 +33,18 @@ CRC are ``crc_errors`` (counted by name as well, ignored otherwise).
 from __future__ import annotations
 
 import csv
-import io
 import math
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import can
-from can.io.canutils import CanutilsLogReader
 
 from hilbench.bus.codec import Codec
 from hilbench.bus.convert import StateAssembler, StreamGuards
+from hilbench.bus.log import parse_candump_lines
 from hilbench.bus.messages import (
     BusMessage,
     ClockTick,
@@ -139,30 +138,6 @@ class TailReader:
             self._tail = b""
             self.dropped += 1
         return lines
-
-
-def _parse_lines(lines: list[str]) -> Iterator[can.Message | None]:
-    """candump ``-L`` lines as frames (python-can's reader); None for a line it refuses."""
-    start = 0
-    while start < len(lines):
-        pos = start
-        reader = iter(CanutilsLogReader(io.StringIO("\n".join(lines[start:]) + "\n")))
-        while True:
-            try:
-                msg = next(reader)
-            except StopIteration:
-                return
-            except (ValueError, IndexError):
-                # the reader skips blank lines only, so the bad line is the next non-blank one
-                while pos < len(lines) and not lines[pos].strip():
-                    pos += 1
-                yield None
-                start = pos + 1
-                break
-            while pos < len(lines) and not lines[pos].strip():
-                pos += 1
-            pos += 1
-            yield msg
 
 
 @dataclass(frozen=True, slots=True)
@@ -321,7 +296,7 @@ class LiveMonitor:
         if self._log.restarts != restarts:
             self._reset()
         fresh: Counter[str] = Counter()
-        for frame in _parse_lines(lines):
+        for frame in parse_candump_lines(lines):
             self._frame(frame, fresh)
         self._malformed += self._log.dropped
         self._log.dropped = 0

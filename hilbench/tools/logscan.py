@@ -12,21 +12,20 @@ appearance.  A bench log has one interface, which becomes channel 1.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import can
 
 from hilbench.bus.log import read_candump_log
-from hilbench.errors import ConfigError, InputError
+from hilbench.errors import ConfigError
 
 __all__ = [
     "MAX_CHANNEL",
     "LogSummary",
     "assign_channels",
     "interface_of",
-    "iter_log",
     "parse_channel_map",
     "scan_log",
 ]
@@ -63,23 +62,6 @@ def interface_of(msg: can.Message) -> str:
     return _NO_INTERFACE if msg.channel is None else str(msg.channel)
 
 
-def iter_log(path: str | Path) -> Iterator[can.Message]:
-    """The frames of a candump ``-L`` log; a malformed line raises :class:`BusError`."""
-    count = 0
-    frames = read_candump_log(path)
-    while True:
-        try:
-            msg = next(frames)
-        except StopIteration:
-            return
-        except (ValueError, IndexError) as exc:
-            raise InputError(
-                f"{path}: not a candump -L log: bad line after frame {count}: {exc}"
-            ) from exc
-        count += 1
-        yield msg
-
-
 def scan_log(path: str | Path) -> LogSummary:
     """One streaming pass over ``path`` (see :class:`LogSummary`)."""
     frames = fd = 0
@@ -89,7 +71,7 @@ def scan_log(path: str | Path) -> LogSummary:
     last: float | None = None
     previous = float("-inf")
     in_order = True
-    for msg in iter_log(path):
+    for msg in read_candump_log(path):
         frames += 1
         interfaces.setdefault(interface_of(msg), None)
         if not (msg.is_error_frame or msg.is_remote_frame):
