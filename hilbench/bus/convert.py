@@ -41,6 +41,8 @@ from hilbench.vehicle.state import VehicleState
 
 __all__ = [
     "FeedbackAssembler",
+    "LatchAssembler",
+    "LatchParts",
     "StateAssembler",
     "StateFrames",
     "StreamGuards",
@@ -286,11 +288,66 @@ def arrival_to_message(report: ArrivalReport) -> SbwArrival:
     return SbwArrival(seq=report.seq, arrived_s=report.arrived_s)
 
 
-@dataclass(slots=True)
-class _PendingLatch:
-    status: SbwStatus | None = None
-    echo: SbwStatusEcho | None = None
-    mailbox: SbwStatusMailbox | None = None
+@dataclass(frozen=True, slots=True)
+class LatchParts:
+    """The three frames of one SBW latch report (one alive counter)."""
+
+    status: SbwStatus
+    echo: SbwStatusEcho
+    mailbox: SbwStatusMailbox
+
+    def report(self, reference_s: float, seq_reference: int) -> LatchReport:
+        """The report, its stamps unwrapped against ``reference_s`` (the latch's for the
+        send and arrival stamps) and its seq against ``seq_reference``."""
+        s = self.status
+        latched = unwrap_s(s.latched_s, reference_s)
+        if s.no_command:
+            return LatchReport(latched_s=latched, seq=None, sent_s=None, arrived_s=None)
+        return LatchReport(
+            latched_s=latched,
+            seq=unwrap_seq(s.seq, seq_reference, SEQ_BITS),
+            sent_s=unwrap_s(self.echo.sent_s, latched),
+            arrived_s=unwrap_s(self.mailbox.arrived_s, latched),
+        )
+
+
+StatusPart = SbwStatus | SbwStatusEcho | SbwStatusMailbox
+
+
+class LatchAssembler:
+    """Puts SBW_Status, SBW_StatusEcho and SBW_StatusMailbox back together by alive counter.
+
+    The one assembler of latch reports: the VCU (:class:`FeedbackAssembler`), the log decoder
+    (``hilbench.replay``) and the live view use it.  With ``max_pending`` the oldest
+    incomplete reports beyond it are dropped and counted in ``dropped``.
+    """
+
+    def __init__(self, max_pending: int | None = None) -> None:
+        self._pending: OrderedDict[int, dict[str, StatusPart]] = OrderedDict()
+        self._max = max_pending
+        self.dropped = 0
+
+    def reset(self) -> None:
+        """Forget every incomplete report."""
+        self._pending.clear()
+
+    def add(self, msg: StatusPart) -> LatchParts | None:
+        """Feed one accepted status frame; the three parts once they are all in."""
+        key = msg.alive if msg.alive is not None else -1
+        parts = self._pending.setdefault(key, {})
+        parts[msg.frame_name()] = msg
+        s, e, m = (parts.get(n) for n in ("SBW_Status", "SBW_StatusEcho", "SBW_StatusMailbox"))
+        if (
+            isinstance(s, SbwStatus)
+            and isinstance(e, SbwStatusEcho)
+            and isinstance(m, SbwStatusMailbox)
+        ):
+            del self._pending[key]
+            return LatchParts(status=s, echo=e, mailbox=m)
+        while self._max is not None and len(self._pending) > self._max:
+            self._pending.popitem(last=False)
+            self.dropped += 1
+        return None
 
 
 class FeedbackAssembler:
@@ -307,16 +364,21 @@ class FeedbackAssembler:
         self._ref_seq = 0
         self._history = max(1, history)
         self._sent: OrderedDict[int, float] = OrderedDict()
-        self._pending: OrderedDict[int, _PendingLatch] = OrderedDict()
+        self._parts = LatchAssembler(max_pending=8)
         self._arrivals: list[ArrivalReport] = []
         self._latches: list[LatchReport] = []
         self.guards = StreamGuards()
-        self.unmatched = 0
+        self._mismatched = 0
 
     @property
     def rejected(self) -> int:
         """Feedback frames refused by their guards (bad CRC, repeated or jumping counter)."""
         return self.guards.rejected
+
+    @property
+    def unmatched(self) -> int:
+        """Arrivals of unknown commands, latch reports whose parts disagree or never met."""
+        return self._mismatched + self._parts.dropped
 
     def note_sent(self, cmd: Command) -> None:
         """Remember a command this VCU sent (its stamp as the wire carries it)."""
@@ -336,18 +398,9 @@ class FeedbackAssembler:
         if isinstance(msg, SbwArrival):
             self._add_arrival(msg)
             return True
-        key = msg.alive if msg.alive is not None else -1
-        pending = self._pending.setdefault(key, _PendingLatch())
-        if isinstance(msg, SbwStatus):
-            pending.status = msg
-        elif isinstance(msg, SbwStatusEcho):
-            pending.echo = msg
-        else:
-            pending.mailbox = msg
-        self._complete(key, pending)
-        while len(self._pending) > 8:
-            self._pending.popitem(last=False)
-            self.unmatched += 1
+        parts = self._parts.add(msg)
+        if parts is not None:
+            self._complete(parts)
         return True
 
     def take(self) -> DelayFeedback:
@@ -364,32 +417,16 @@ class FeedbackAssembler:
         seq = self._seq(msg.seq)
         sent = self._sent.get(seq)
         if sent is None:
-            self.unmatched += 1
+            self._mismatched += 1
             return
         arrived = unwrap_s(msg.arrived_s, sent)
         self._ref_s = max(self._ref_s, arrived)
         self._arrivals.append(ArrivalReport(seq=seq, sent_s=sent, arrived_s=arrived))
 
-    def _complete(self, key: int, p: _PendingLatch) -> None:
-        s, e, m = p.status, p.echo, p.mailbox
-        if s is None or e is None or m is None:
+    def _complete(self, p: LatchParts) -> None:
+        if not p.status.seq == p.echo.seq == p.mailbox.seq:
+            self._mismatched += 1
             return
-        del self._pending[key]
-        if not s.seq == e.seq == m.seq:
-            self.unmatched += 1
-            return
-        latched = unwrap_s(s.latched_s, self._ref_s)
-        self._ref_s = max(self._ref_s, latched)
-        if s.no_command:
-            self._latches.append(
-                LatchReport(latched_s=latched, seq=None, sent_s=None, arrived_s=None)
-            )
-            return
-        self._latches.append(
-            LatchReport(
-                latched_s=latched,
-                seq=self._seq(s.seq),
-                sent_s=unwrap_s(e.sent_s, latched),
-                arrived_s=unwrap_s(m.arrived_s, latched),
-            )
-        )
+        report = p.report(self._ref_s, self._ref_seq)
+        self._ref_s = max(self._ref_s, report.latched_s)
+        self._latches.append(report)

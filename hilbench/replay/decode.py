@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import StateAssembler, StreamGuards
+from hilbench.bus.convert import LatchAssembler, StateAssembler, StreamGuards
 from hilbench.bus.log import read_candump_log
 from hilbench.bus.messages import (
     BusMessage,
@@ -39,7 +39,7 @@ from hilbench.bus.messages import (
     VcuTargetAngle,
 )
 from hilbench.bus.wrap import unwrap, unwrap_s, unwrap_seq
-from hilbench.delay.types import Command, LatchReport
+from hilbench.delay.types import Command
 from hilbench.errors import BusError, InputError
 from hilbench.faults.kinds import GATEWAY_FAULT_KINDS, kind_of_code
 from hilbench.sim.record import ControllerInfo, LatchInfo, StepRecord
@@ -208,9 +208,7 @@ class LogDecoder:
         self._periods: dict[int, _Period] = {}
         self._sent: dict[int, Command] = {}
         self._drawn: dict[int, float] = {}
-        self._status: dict[
-            int, tuple[SbwStatus | None, SbwStatusEcho | None, SbwStatusMailbox | None]
-        ] = {}
+        self._latch_parts = LatchAssembler()
         self._seq_ref = 0
         self._t_ref = 0.0
         self._k_max = -1
@@ -294,37 +292,19 @@ class LogDecoder:
             p.cmd = cmd
 
     def _status_part(self, msg: SbwStatus | SbwStatusEcho | SbwStatusMailbox) -> None:
-        key = msg.alive if msg.alive is not None else -1
-        s, e, m = self._status.get(key, (None, None, None))
-        if isinstance(msg, SbwStatus):
-            s = msg
-        elif isinstance(msg, SbwStatusEcho):
-            e = msg
-        else:
-            m = msg
-        if s is None or e is None or m is None:
-            self._status[key] = (s, e, m)
+        parts = self._latch_parts.add(msg)
+        if parts is None:
             return
-        self._status.pop(key, None)
-        latched = unwrap_s(s.latched_s, self._t_ref)
-        if s.no_command:
-            report = LatchReport(latched_s=latched, seq=None, sent_s=None, arrived_s=None)
-            value = None
-        else:
-            seq = unwrap_seq(s.seq, self._seq_ref)
-            report = LatchReport(
-                latched_s=latched,
-                seq=seq,
-                sent_s=unwrap_s(e.sent_s, latched),
-                arrived_s=unwrap_s(m.arrived_s, latched),
-            )
-            cmd = self._sent.get(seq)
-            value = None if cmd is None else cmd.value
-        p = self._period(self._k_of(latched))
+        report = parts.report(self._t_ref, self._seq_ref)
+        cmd = None if report.seq is None else self._sent.get(report.seq)
+        p = self._period(self._k_of(report.latched_s))
         if p is not None:
             p.latches.append(
                 LatchInfo(
-                    report=report, fresh=s.fresh, applied_value=value, overwritten=m.overwritten
+                    report=report,
+                    fresh=parts.status.fresh,
+                    applied_value=None if cmd is None else cmd.value,
+                    overwritten=parts.mailbox.overwritten,
                 )
             )
 

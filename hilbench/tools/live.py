@@ -43,7 +43,7 @@ from pathlib import Path
 import can
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import StateAssembler, StreamGuards
+from hilbench.bus.convert import LatchAssembler, StateAssembler, StreamGuards
 from hilbench.bus.log import parse_candump_lines
 from hilbench.bus.messages import (
     BusMessage,
@@ -272,7 +272,7 @@ class LiveMonitor:
         self._delays: deque[float] = deque(maxlen=self.recent)
         self._delay_max: float | None = None
         self._n_delays = 0
-        self._latch: dict[int, dict[str, BusMessage]] = {}
+        self._latch = LatchAssembler()
         self._overwritten = 0
         self._latches = 0
         self._misses: dict[str, int] = {}
@@ -389,16 +389,10 @@ class LiveMonitor:
 
     def _latch_part(self, msg: SbwStatus | SbwStatusEcho | SbwStatusMailbox) -> None:
         """Count a latch report once all three parts (one alive counter) are in."""
-        key = msg.alive if msg.alive is not None else -1
-        parts = self._latch.setdefault(key, {})
-        parts[msg.frame_name()] = msg
-        if len(parts) < 3:
-            return
-        del self._latch[key]
-        mailbox = parts["SBW_StatusMailbox"]
-        if isinstance(mailbox, SbwStatusMailbox):
-            self._overwritten += mailbox.overwritten
-        self._latches += 1
+        parts = self._latch.add(msg)
+        if parts is not None:
+            self._overwritten += parts.mailbox.overwritten
+            self._latches += 1
 
     def _read_vcu(self) -> None:
         restarts = self._vcu.restarts
