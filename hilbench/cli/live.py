@@ -1,6 +1,6 @@
 """The live view of a bench run: a rich panel redrawn ~4 times a second (docs/toolbox.md).
 
-:func:`render` turns a :class:`~hilbench.tools.live.LiveSnapshot` into a compact panel (a
+:func:`render` turns a :class:`~hilbench.live.LiveSnapshot` into a compact panel (a
 header line, a progress bar in simulated time, a table of the values and a table of frame
 rates per DBC message); :func:`live_view` runs it under ``rich.live.Live`` with a refresh
 thread that polls the run directory.  On a console that is not a terminal the view is off
@@ -33,8 +33,8 @@ from hilbench.cli.common import guarded
 from hilbench.errors import ConfigError, HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
+    from hilbench.live import LiveMonitor, LiveSnapshot
     from hilbench.nodes.context import BenchContext
-    from hilbench.tools.live import LiveMonitor, LiveSnapshot
 
 __all__ = ["LiveView", "live_view", "render", "watch"]
 
@@ -448,9 +448,9 @@ def watch(
 
     Follows RUN_DIR/bus.log until the plant's STOP tick (or Ctrl-C, or --idle-timeout).
     """
+    from hilbench.live import LiveMonitor
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import build_codec
-    from hilbench.tools.live import LiveMonitor
 
     if not run_dir.is_dir():
         raise ConfigError(f"{run_dir}: no such run directory (expected a run's --out directory)")

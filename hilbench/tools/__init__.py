@@ -1,5 +1,5 @@
-"""hilbench.tools: the CAN engineer's toolbox (log export, scenario schema and reference, the
-live monitor of a run directory).
+"""hilbench.tools: the CAN engineer's toolbox (log export, scenario and metrics schema, the
+scenario reference; the live model of a run is ``hilbench.live``).
 
 See ``docs/toolbox.md``.
 
@@ -23,7 +23,6 @@ if TYPE_CHECKING:
         export_log,
         load_names_database,
     )
-    from hilbench.tools.live import FrameRate, LiveMonitor, LiveSnapshot, TailReader
     from hilbench.tools.logscan import (
         MAX_CHANNEL,
         LogSummary,
@@ -43,10 +42,6 @@ _WHERE = {
     "default_out_path": "export",
     "export_log": "export",
     "load_names_database": "export",
-    "FrameRate": "live",
-    "LiveMonitor": "live",
-    "LiveSnapshot": "live",
-    "TailReader": "live",
     "MAX_CHANNEL": "logscan",
     "LogSummary": "logscan",
     "assign_channels": "logscan",
@@ -72,12 +67,8 @@ __all__ = [
     "CanoeAscWriter",
     "ExportFormat",
     "ExportResult",
-    "FrameRate",
-    "LiveMonitor",
-    "LiveSnapshot",
     "LogSummary",
     "SignalCsvWriter",
-    "TailReader",
     "asc_date",
     "assign_channels",
     "default_out_path",

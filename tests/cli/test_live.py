@@ -19,8 +19,8 @@ import hilbench.cli.live
 import hilbench.cli.run
 from hilbench.cli.app import app
 from hilbench.cli.live import render
+from hilbench.live import LiveMonitor, LiveSnapshot
 from hilbench.scenario import load_scenario
-from hilbench.tools.live import LiveMonitor, LiveSnapshot
 from tests.chromium import pixels, screenshot
 
 #: 100 periods (2 s) at 200 km/h, Gaussian delay peak 3 Ts: the lane change starts, the

@@ -1,4 +1,6 @@
-"""Live figures of a bench run, read incrementally from its run directory (docs/toolbox.md).
+"""The live model: the figures of a bench run, read incrementally from its run directory.
+
+The view that draws them is ``hilbench/cli/live.py`` (docs/toolbox.md).
 
 :class:`LiveMonitor` follows ``bus.log`` (candump ``-L``, written and flushed line by line by the
 recorder) and ``vcu.csv`` (the VCU's own account of each step) of a running or finished run.
@@ -57,12 +59,13 @@ from hilbench.bus.messages import (
     TickPhase,
 )
 from hilbench.errors import BusError
+from hilbench.live.tail import TailReader
 from hilbench.scenario import Scenario
 from hilbench.sim.runner import max_steps
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 
-__all__ = ["FrameRate", "LiveMonitor", "LiveSnapshot", "TailReader"]
+__all__ = ["FrameRate", "LiveMonitor", "LiveSnapshot"]
 
 #: Frames the monitor decodes; every other known frame is only counted (and length-checked).
 _DECODED = frozenset(
@@ -83,61 +86,6 @@ _DECODED = frozenset(
         "VEH_Steering",
     }
 )
-_MAX_LINE = 4096
-"""A partial line longer than this (bytes) is not a candump line: dropped, counted malformed."""
-
-
-class TailReader:
-    """Complete lines appended to a file since the previous read (``tail -f`` by offset).
-
-    The file may not exist yet.  A last line without its newline stays pending until it is
-    complete.  A file that shrinks (rewritten from the start) is read again from offset 0 and
-    ``restarts`` counts it.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.offset = 0
-        self.restarts = 0
-        self.dropped = 0
-        self.eof = False
-        self._tail = b""
-
-    @property
-    def pending(self) -> int:
-        """Bytes of an incomplete last line held back (B)."""
-        return len(self._tail)
-
-    def read_lines(self, max_bytes: int) -> list[str]:
-        """The complete new lines (without newline), reading at most ``max_bytes`` bytes."""
-        try:
-            size = self.path.stat().st_size
-        except FileNotFoundError:
-            self.eof = True
-            return []
-        if size < self.offset:
-            self.offset, self._tail = 0, b""
-            self.restarts += 1
-        if size == self.offset:
-            self.eof = True
-            return []
-        with self.path.open("rb") as fh:
-            fh.seek(self.offset)
-            data = fh.read(max(1, max_bytes))
-        self.offset += len(data)
-        self.eof = self.offset >= size
-        data = self._tail + data
-        cut = data.rfind(b"\n")
-        if cut < 0:
-            self._tail = data
-            lines: list[str] = []
-        else:
-            self._tail = data[cut + 1 :]
-            lines = data[:cut].decode("ascii", errors="replace").split("\n")
-        if len(self._tail) > _MAX_LINE:
-            self._tail = b""
-            self.dropped += 1
-        return lines
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,9 +16,9 @@ import pytest
 from cantools.database.can import Database
 
 from hilbench.bus.codec import DEFAULT_DBC
+from hilbench.live import LiveMonitor, LiveSnapshot
 from hilbench.nodes import run_bench
 from hilbench.scenario import Scenario, load_scenario
-from hilbench.tools.live import LiveMonitor, LiveSnapshot
 
 #: 100 periods of the paper's MPC at 200 km/h with Gaussian delay peak 3 Ts: the car reaches
 #: the lane change (non-zero lateral error) and the mailbox overwrites commands.
