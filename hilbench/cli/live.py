@@ -391,6 +391,8 @@ def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> No
     with no decodable period (empty, only foreign or invalid frames), most of the bench's
     frames failing their E2E checks (a reversed log), or states that are not one per period
     of the scenario's Ts."""
+    from hilbench.replay.decode import check_e2e_share
+
     log = run_dir / "bus.log"
     if not snap.log_exists:
         raise InputError(f"{log}: expected the run's candump log, got no such file")
@@ -401,11 +403,7 @@ def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> No
             f"{snap.malformed} malformed, {snap.crc_errors} bad CRC); expected a candump log "
             "of a hilbench run"
         )
-    if 2 * (snap.crc_errors + snap.counter_errors) > ours:
-        raise InputError(
-            f"{log}: {snap.crc_errors + snap.counter_errors} of {ours} frames of the bench fail "
-            "their CRC or alive-counter check; expected one run's log in its order"
-        )
+    check_e2e_share(log, snap.crc_errors + snap.counter_errors, ours)
     if 2 * monitor.states_off_period > max(1, monitor.states - 1):
         raise InputError(
             f"{log}: the log does not match the scenario's ts_s = {snap.ts_s:g} s "

@@ -45,7 +45,14 @@ from hilbench.faults.kinds import GATEWAY_FAULT_KINDS, kind_of_code
 from hilbench.sim.record import ControllerInfo, LatchInfo, StepRecord
 from hilbench.vehicle.state import VehicleState
 
-__all__ = ["BusStats", "LogDecoder", "check_decoded", "read_vcu_csv", "read_vcu_csv_checked"]
+__all__ = [
+    "BusStats",
+    "LogDecoder",
+    "check_decoded",
+    "check_e2e_share",
+    "read_vcu_csv",
+    "read_vcu_csv_checked",
+]
 
 
 @dataclass
@@ -102,6 +109,16 @@ def read_vcu_csv(path: Path) -> Iterator[tuple[int, ControllerInfo]]:
             yield _vcu_row(row)
 
 
+def check_e2e_share(log: Path, failed: int, ours: int) -> None:
+    """Refuse (InputError) a log in which most of the bench's ``ours`` frames fail their CRC or
+    alive-counter check (``failed``): frames out of their order, e.g. a reversed log."""
+    if 2 * failed > ours:
+        raise InputError(
+            f"{log}: {failed} of {ours} frames of the bench fail their CRC or alive-counter "
+            "check; expected one run's log in its order"
+        )
+
+
 def check_decoded(stats: BusStats, log: Path, ts: float) -> None:
     """Refuse (InputError) a decoded log that is not one run of this bench at period ``ts``:
     no decodable period, states that go back in time, or states that do not sit one per
@@ -118,11 +135,7 @@ def check_decoded(stats: BusStats, log: Path, ts: float) -> None:
             f"{log}: the stamps go back in time at {stats.stamps_backwards} of {stats.frames} "
             "lines; expected a log in time order (not reversed)"
         )
-    if 2 * (stats.crc_errors + stats.counter_errors) > ours:
-        raise InputError(
-            f"{log}: {stats.crc_errors + stats.counter_errors} of {ours} frames of the bench "
-            "fail their CRC or alive-counter check; expected one run's log in its order"
-        )
+    check_e2e_share(log, stats.crc_errors + stats.counter_errors, ours)
     if stats.states_backwards:
         raise InputError(
             f"{log}: the vehicle state goes back in time at {stats.states_backwards} of "
