@@ -178,3 +178,24 @@ def test_unknown_arrival_is_counted_not_invented() -> None:
     for f in _wire(sbw, vcu, [SbwArrival(9, 0.1)]):
         fb.add(f)
     assert fb.unmatched == 1 and fb.take().arrivals == ()
+
+
+def test_latch_assembler_joins_parts_in_any_order_and_bounds_the_rest() -> None:
+    from hilbench.bus.convert import LatchAssembler
+
+    sbw, vcu = Codec(), Codec()
+    cmd = Command(3, 0.1, 0.04)
+    parts = _wire(
+        sbw, vcu, latch_to_messages(Latch(at_s=0.06, applied=cmd, arrived_s=0.05, fresh=True))
+    )
+    asm = LatchAssembler(max_pending=1)
+    got = [asm.add(p) for p in reversed(parts)]  # type: ignore[arg-type]
+    assert got[:2] == [None, None] and got[2] is not None
+    rep = got[2].report(0.0, 0)
+    assert rep.seq == 3
+    assert (rep.latched_s, rep.sent_s, rep.arrived_s) == pytest.approx((0.06, 0.04, 0.05))
+    assert got[2].mailbox.overwritten == 0 and got[2].status.fresh
+    other = _wire(sbw, vcu, latch_to_messages(Latch(0.08, None, None, fresh=False)))
+    asm.add(other[0])  # type: ignore[arg-type]
+    asm.add(parts[0])  # type: ignore[arg-type]  # a new counter: the oldest incomplete goes
+    assert asm.dropped == 1

@@ -228,3 +228,14 @@ def test_fd_flags_as_the_kernel_hands_them_and_both_forms_read(tmp_path: Path) -
         (False, False),
         (True, True),
     ]
+
+
+def test_parse_candump_lines_gives_none_for_a_bad_line_and_goes_on() -> None:
+    from hilbench.bus.log import parse_candump_lines
+
+    lines = ["(1.000001) vcan0 123#DEAD", "", "not a candump line", "(2.5) vcan0 12345678#00"]
+    got = list(parse_candump_lines(lines))
+    assert len(got) == 3 and got[1] is None
+    first, last = got[0], got[2]
+    assert first is not None and first.arbitration_id == 0x123 and bytes(first.data) == b"\xde\xad"
+    assert last is not None and last.is_extended_id and last.timestamp == 2.5
