@@ -1,6 +1,6 @@
 """The live view of a bench run: a rich panel redrawn ~4 times a second (docs/toolbox.md).
 
-:func:`render` turns a :class:`~hilbench.tools.live.LiveSnapshot` into a compact panel (a
+:func:`render` turns a :class:`~hilbench.live.LiveSnapshot` into a compact panel (a
 header line, a progress bar in simulated time, a table of the values and a table of frame
 rates per DBC message); :func:`live_view` runs it under ``rich.live.Live`` with a refresh
 thread that polls the run directory.  On a console that is not a terminal the view is off
@@ -33,8 +33,8 @@ from hilbench.cli.common import guarded
 from hilbench.errors import ConfigError, HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
+    from hilbench.live import LiveMonitor, LiveSnapshot
     from hilbench.nodes.context import BenchContext
-    from hilbench.tools.live import LiveMonitor, LiveSnapshot
 
 __all__ = ["LiveView", "live_view", "render", "watch"]
 
@@ -391,6 +391,8 @@ def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> No
     with no decodable period (empty, only foreign or invalid frames), most of the bench's
     frames failing their E2E checks (a reversed log), or states that are not one per period
     of the scenario's Ts."""
+    from hilbench.replay.decode import check_e2e_share
+
     log = run_dir / "bus.log"
     if not snap.log_exists:
         raise InputError(f"{log}: expected the run's candump log, got no such file")
@@ -401,11 +403,7 @@ def check_watched(monitor: LiveMonitor, snap: LiveSnapshot, run_dir: Path) -> No
             f"{snap.malformed} malformed, {snap.crc_errors} bad CRC); expected a candump log "
             "of a hilbench run"
         )
-    if 2 * (snap.crc_errors + snap.counter_errors) > ours:
-        raise InputError(
-            f"{log}: {snap.crc_errors + snap.counter_errors} of {ours} frames of the bench fail "
-            "their CRC or alive-counter check; expected one run's log in its order"
-        )
+    check_e2e_share(log, snap.crc_errors + snap.counter_errors, ours)
     if 2 * monitor.states_off_period > max(1, monitor.states - 1):
         raise InputError(
             f"{log}: the log does not match the scenario's ts_s = {snap.ts_s:g} s "
@@ -448,9 +446,9 @@ def watch(
 
     Follows RUN_DIR/bus.log until the plant's STOP tick (or Ctrl-C, or --idle-timeout).
     """
+    from hilbench.live import LiveMonitor
     from hilbench.scenario import load_scenario
     from hilbench.sim.runner import build_codec
-    from hilbench.tools.live import LiveMonitor
 
     if not run_dir.is_dir():
         raise ConfigError(f"{run_dir}: no such run directory (expected a run's --out directory)")

@@ -1,4 +1,6 @@
-"""Live figures of a bench run, read incrementally from its run directory (docs/toolbox.md).
+"""The live model: the figures of a bench run, read incrementally from its run directory.
+
+The view that draws them is ``hilbench/cli/live.py`` (docs/toolbox.md).
 
 :class:`LiveMonitor` follows ``bus.log`` (candump ``-L``, written and flushed line by line by the
 recorder) and ``vcu.csv`` (the VCU's own account of each step) of a running or finished run.
@@ -33,19 +35,18 @@ CRC are ``crc_errors`` (counted by name as well, ignored otherwise).
 from __future__ import annotations
 
 import csv
-import io
 import math
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import can
-from can.io.canutils import CanutilsLogReader
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import StateAssembler, StreamGuards
+from hilbench.bus.convert import LatchAssembler, StateAssembler, StreamGuards
+from hilbench.bus.log import parse_candump_lines
 from hilbench.bus.messages import (
     BusMessage,
     ClockTick,
@@ -58,12 +59,13 @@ from hilbench.bus.messages import (
     TickPhase,
 )
 from hilbench.errors import BusError
+from hilbench.live.tail import TailReader
 from hilbench.scenario import Scenario
 from hilbench.sim.runner import max_steps
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 
-__all__ = ["FrameRate", "LiveMonitor", "LiveSnapshot", "TailReader"]
+__all__ = ["FrameRate", "LiveMonitor", "LiveSnapshot"]
 
 #: Frames the monitor decodes; every other known frame is only counted (and length-checked).
 _DECODED = frozenset(
@@ -84,85 +86,6 @@ _DECODED = frozenset(
         "VEH_Steering",
     }
 )
-_MAX_LINE = 4096
-"""A partial line longer than this (bytes) is not a candump line: dropped, counted malformed."""
-
-
-class TailReader:
-    """Complete lines appended to a file since the previous read (``tail -f`` by offset).
-
-    The file may not exist yet.  A last line without its newline stays pending until it is
-    complete.  A file that shrinks (rewritten from the start) is read again from offset 0 and
-    ``restarts`` counts it.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.offset = 0
-        self.restarts = 0
-        self.dropped = 0
-        self.eof = False
-        self._tail = b""
-
-    @property
-    def pending(self) -> int:
-        """Bytes of an incomplete last line held back (B)."""
-        return len(self._tail)
-
-    def read_lines(self, max_bytes: int) -> list[str]:
-        """The complete new lines (without newline), reading at most ``max_bytes`` bytes."""
-        try:
-            size = self.path.stat().st_size
-        except FileNotFoundError:
-            self.eof = True
-            return []
-        if size < self.offset:
-            self.offset, self._tail = 0, b""
-            self.restarts += 1
-        if size == self.offset:
-            self.eof = True
-            return []
-        with self.path.open("rb") as fh:
-            fh.seek(self.offset)
-            data = fh.read(max(1, max_bytes))
-        self.offset += len(data)
-        self.eof = self.offset >= size
-        data = self._tail + data
-        cut = data.rfind(b"\n")
-        if cut < 0:
-            self._tail = data
-            lines: list[str] = []
-        else:
-            self._tail = data[cut + 1 :]
-            lines = data[:cut].decode("ascii", errors="replace").split("\n")
-        if len(self._tail) > _MAX_LINE:
-            self._tail = b""
-            self.dropped += 1
-        return lines
-
-
-def _parse_lines(lines: list[str]) -> Iterator[can.Message | None]:
-    """candump ``-L`` lines as frames (python-can's reader); None for a line it refuses."""
-    start = 0
-    while start < len(lines):
-        pos = start
-        reader = iter(CanutilsLogReader(io.StringIO("\n".join(lines[start:]) + "\n")))
-        while True:
-            try:
-                msg = next(reader)
-            except StopIteration:
-                return
-            except (ValueError, IndexError):
-                # the reader skips blank lines only, so the bad line is the next non-blank one
-                while pos < len(lines) and not lines[pos].strip():
-                    pos += 1
-                yield None
-                start = pos + 1
-                break
-            while pos < len(lines) and not lines[pos].strip():
-                pos += 1
-            pos += 1
-            yield msg
 
 
 @dataclass(frozen=True, slots=True)
@@ -297,7 +220,7 @@ class LiveMonitor:
         self._delays: deque[float] = deque(maxlen=self.recent)
         self._delay_max: float | None = None
         self._n_delays = 0
-        self._latch: dict[int, dict[str, BusMessage]] = {}
+        self._latch = LatchAssembler()
         self._overwritten = 0
         self._latches = 0
         self._misses: dict[str, int] = {}
@@ -321,7 +244,7 @@ class LiveMonitor:
         if self._log.restarts != restarts:
             self._reset()
         fresh: Counter[str] = Counter()
-        for frame in _parse_lines(lines):
+        for frame in parse_candump_lines(lines):
             self._frame(frame, fresh)
         self._malformed += self._log.dropped
         self._log.dropped = 0
@@ -414,16 +337,10 @@ class LiveMonitor:
 
     def _latch_part(self, msg: SbwStatus | SbwStatusEcho | SbwStatusMailbox) -> None:
         """Count a latch report once all three parts (one alive counter) are in."""
-        key = msg.alive if msg.alive is not None else -1
-        parts = self._latch.setdefault(key, {})
-        parts[msg.frame_name()] = msg
-        if len(parts) < 3:
-            return
-        del self._latch[key]
-        mailbox = parts["SBW_StatusMailbox"]
-        if isinstance(mailbox, SbwStatusMailbox):
-            self._overwritten += mailbox.overwritten
-        self._latches += 1
+        parts = self._latch.add(msg)
+        if parts is not None:
+            self._overwritten += parts.mailbox.overwritten
+            self._latches += 1
 
     def _read_vcu(self) -> None:
         restarts = self._vcu.restarts
