@@ -2,7 +2,7 @@
 
 The CLI imports only light modules at start-up (hilbench/cli/common.py), so the few values a
 command *signature* needs live here, and their owners (``hilbench.nodes.context``,
-``hilbench.tools.export``) import them from here: one definition, no copies.
+``hilbench.convert.export``) import them from here: one definition, no copies.
 Standard library only.
 """
 

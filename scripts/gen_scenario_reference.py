@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generate docs/scenario-reference.md from the scenario models (hilbench.tools.scenario_ref).
+"""Generate docs/scenario-reference.md from the scenario models (hilbench.scenario.reference).
 
 .venv/bin/python scripts/gen_scenario_reference.py            # (re)write the file
 .venv/bin/python scripts/gen_scenario_reference.py --check    # exit 1 if out of date
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from hilbench.tools.scenario_ref import REFERENCE_DOC, render_scenario_reference  # noqa: E402
+from hilbench.scenario.reference import REFERENCE_DOC, render_scenario_reference  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

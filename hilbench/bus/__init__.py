@@ -4,7 +4,7 @@ See ``docs/can.md`` for the frame table and the choices behind it.
 """
 
 from hilbench.bus.codec import DEFAULT_DBC, FORWARDS, Codec, load_database
-from hilbench.bus.convert import (
+from hilbench.bus.domain import (
     FeedbackAssembler,
     StateAssembler,
     StateFrames,

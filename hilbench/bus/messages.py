@@ -6,7 +6,7 @@ The Python side is in SI units (s, m, rad, m/s, rad/s, m/s^2); the codec convert
 documented as saturating (``overwritten``, ``deadline_misses``); every other value outside
 its DBC range is refused.  A decoded message holds the *wire* values: stamps wrapped into
 [0, 4294.967296) s, ``seq`` in [0, 65536) -- unwrap them with :mod:`hilbench.bus.wrap` or
-the assemblers in :mod:`hilbench.bus.convert`.
+the assemblers in :mod:`hilbench.bus.domain`.
 
 Every message is E2E-protected (alive counter + CRC8, docs/can.md) and has two keyword-only
 fields that take no part in equality: ``alive`` (the alive counter; ``None`` on encode lets

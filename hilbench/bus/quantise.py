@@ -9,7 +9,7 @@ docs/can.md).
 from __future__ import annotations
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import (
+from hilbench.bus.domain import (
     StateAssembler,
     command_to_message,
     message_to_command,

@@ -5,7 +5,7 @@ Startup budget: ``hilbench --version``, ``--help``, ``COMMAND --help`` and shell
 module and every ``hilbench/cli`` module must therefore stay light at import time: typer, rich,
 the standard library, ``hilbench.errors`` and ``hilbench.resources`` only.  Anything that
 pulls numpy, scipy, cantools, python-can, osqp or pydantic (the scenario model,
-``hilbench.bus``, ``hilbench.nodes``, ``hilbench.tools``, ``hilbench.experiments``, ...) is
+``hilbench.bus``, ``hilbench.nodes``, ``hilbench.convert``, ``hilbench.experiments``, ...) is
 imported inside the command's body.
 The few values a command *signature* needs from such a package live in the dependency-free
 ``hilbench.constants`` (node roles, export formats), which their owners import too;

@@ -14,7 +14,7 @@ from hilbench.constants import ExportFormat
 from hilbench.errors import InputError
 
 if TYPE_CHECKING:
-    from hilbench.tools.export import ExportResult
+    from hilbench.convert.export import ExportResult
 
 __all__ = ["export"]
 
@@ -77,8 +77,8 @@ def _run(
     quiet: bool,
     label: str,
 ) -> None:
-    from hilbench.tools.export import export_log
-    from hilbench.tools.logscan import parse_channel_map
+    from hilbench.convert.export import export_log
+    from hilbench.convert.logscan import parse_channel_map
 
     mapping = parse_channel_map(channel_map) if channel_map else None
     to_stdout = out is not None and str(out) == "-"

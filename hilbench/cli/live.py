@@ -446,9 +446,9 @@ def watch(
 
     Follows RUN_DIR/bus.log until the plant's STOP tick (or Ctrl-C, or --idle-timeout).
     """
+    from hilbench.core.build import build_codec
     from hilbench.live import LiveMonitor
     from hilbench.scenario import load_scenario
-    from hilbench.sim.runner import build_codec
 
     if not run_dir.is_dir():
         raise ConfigError(f"{run_dir}: no such run directory (expected a run's --out directory)")

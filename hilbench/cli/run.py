@@ -127,11 +127,11 @@ def run(
     misses, solver time) is redrawn 4 times a second; --quiet and --json show none.
     """
     from hilbench.bus.bridge import is_python_can_interface
+    from hilbench.core.build import build_codec
     from hilbench.live import LiveMonitor
     from hilbench.nodes import resolve_interface, run_bench
     from hilbench.nodes.launcher import preflight
     from hilbench.scenario import load_scenario
-    from hilbench.sim.runner import build_codec
 
     kwargs = parse_bus_kwargs(bus_kwargs)
     if not is_python_can_interface(interface):

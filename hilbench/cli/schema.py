@@ -23,9 +23,14 @@ MetricsOpt = Annotated[
 @guarded
 def schema(*, out: SchemaOutOpt = None, metrics: MetricsOpt = False) -> None:
     """Print the JSON schema of the scenario model (sorted keys; for editors and CI checks)."""
-    from hilbench.tools.schema import metrics_schema_text, scenario_schema_text
+    if metrics:  # hilbench.metrics loads numpy: only when asked
+        from hilbench.metrics.schema import metrics_schema_text
 
-    text = metrics_schema_text() if metrics else scenario_schema_text()
+        text = metrics_schema_text()
+    else:
+        from hilbench.scenario.schema import scenario_schema_text
+
+        text = scenario_schema_text()
     if out is None or str(out) == "-":
         typer.echo(text, nl=False)
         return

@@ -1,7 +1,7 @@
 """The gateway's fault injector: what happens to one command on its way to the SBW.
 
-Pure and seeded (its own random stream, ``hilbench.sim.seeds.stream(seed, "faults")``), used
-by :class:`hilbench.sim.cores.GatewayCore`, so ``hilbench sim`` and the bench inject the
+Pure and seeded (its own random stream, ``hilbench.core.seeds.stream(seed, "faults")``), used
+by :class:`hilbench.core.cores.GatewayCore`, so ``hilbench sim`` and the bench inject the
 same faults into the same commands.  Per command, in this order (docs/faults.md):
 
 1. ``reorder``: with probability p the delay grows by ``extra_delay_s`` (GW_Diag

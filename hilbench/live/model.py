@@ -12,7 +12,7 @@ is a fixed-size window and at most ``max_read_bytes`` are read per poll.
 Where the figures come from (the rules are those of ``hilbench.replay``/``hilbench.metrics``):
 
 * simulated time, speed, lateral error: the newest complete VEH_* sample (six frames, one alive
-  counter, each passing its E2E guard: :class:`~hilbench.bus.convert.StateAssembler`); speed
+  counter, each passing its E2E guard: :class:`~hilbench.bus.domain.StateAssembler`); speed
   is the body-frame ``vx``; lateral error (Eq. 5) ``e_y = y_ref(x) - y`` at the vehicle's own x,
   as :class:`~hilbench.metrics.MetricsAccumulator` computes it;
 * delays: GW_Diag ``Delay`` (the gateway's drawn delay, ms), current and the last ``recent``;
@@ -45,7 +45,7 @@ from pathlib import Path
 import can
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import LatchAssembler, StateAssembler, StreamGuards
+from hilbench.bus.domain import LatchAssembler, StateAssembler, StreamGuards
 from hilbench.bus.log import parse_candump_lines
 from hilbench.bus.messages import (
     BusMessage,
@@ -58,10 +58,10 @@ from hilbench.bus.messages import (
     SbwStatusMailbox,
     TickPhase,
 )
+from hilbench.core.build import max_steps
 from hilbench.errors import BusError
 from hilbench.live.tail import TailReader
 from hilbench.scenario import Scenario
-from hilbench.sim.runner import max_steps
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 

@@ -1,7 +1,7 @@
 """The node base: owns the bus, the codec, the clock protocol's waiting, heartbeats, shutdown.
 
 Each bench node (VCU, gateway, SBW + plant) is a thin wrapper of its pure core
-(``hilbench.sim.cores``); it only turns frames into core inputs and core outputs into frames.
+(``hilbench.core.cores``); it only turns frames into core inputs and core outputs into frames.
 
 Lockstep (virtual time) protocol, one period k (docs/bench.md, "Lockstep (virtual time)"):
 
@@ -42,7 +42,7 @@ from typing import Any
 import can
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import StreamGuards
+from hilbench.bus.domain import StreamGuards
 from hilbench.bus.e2e import E2EVerdict
 from hilbench.bus.messages import (
     BusMessage,

@@ -14,14 +14,14 @@ from pathlib import Path
 from typing import Any
 
 from hilbench.bus.codec import Codec
+from hilbench.core.build import controller_label
+from hilbench.core.record import ControllerInfo, RunRecorder, faults_block
 from hilbench.metrics import build_run_metrics, write_metrics_json
 from hilbench.nodes.external import external_report
 from hilbench.realtime.attribution import Miss, attribute
 from hilbench.realtime.probe import ProbeReport
 from hilbench.replay.decode import LogDecoder, read_vcu_csv
 from hilbench.scenario import Scenario
-from hilbench.sim.record import ControllerInfo, RunRecorder, faults_block
-from hilbench.sim.runner import controller_label
 from hilbench.track import make_track
 from hilbench.vehicle import VehicleParams
 

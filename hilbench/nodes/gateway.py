@@ -17,7 +17,7 @@ from typing import Any
 
 import can
 
-from hilbench.bus.convert import StreamGuards, message_to_command
+from hilbench.bus.domain import StreamGuards, message_to_command
 from hilbench.bus.messages import (
     BusMessage,
     ClockAck,
@@ -29,13 +29,13 @@ from hilbench.bus.messages import (
     TickPhase,
     VcuTargetAngle,
 )
+from hilbench.core.build import build_gateway
+from hilbench.core.cores import Forward, GatewayDecision
 from hilbench.errors import NodeError
 from hilbench.faults.corrupt import apply_flips
 from hilbench.metrics.sketch import QuantileSketch
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
-from hilbench.sim.cores import Forward, GatewayDecision
-from hilbench.sim.runner import build_gateway
 
 __all__ = ["EXTERNAL_HINT", "GatewayNode", "diag_messages"]
 

@@ -40,6 +40,7 @@ from hilbench.bus.bridge import BusBridge, is_python_can_interface, open_python_
 from hilbench.bus.codec import Codec
 from hilbench.bus.factory import INTERFACES, detect_default_interface, open_bus
 from hilbench.bus.netns import netns_available
+from hilbench.core.build import build_bench, build_codec
 from hilbench.errors import BusError, ConfigError, NodeError
 from hilbench.nodes.affinity import lockstep_cpu
 from hilbench.nodes.base import Node
@@ -61,7 +62,6 @@ from hilbench.nodes.runtime import make_node, run_node
 from hilbench.realtime.probe import StallProbe
 from hilbench.scenario import Scenario, dump_scenario
 from hilbench.settings import write_settings
-from hilbench.sim.runner import build_bench, build_codec
 
 __all__ = [
     "ROLES",

@@ -16,7 +16,7 @@ from typing import Any
 
 import can
 
-from hilbench.bus.convert import (
+from hilbench.bus.domain import (
     StreamGuards,
     arrival_to_message,
     latch_to_messages,
@@ -35,12 +35,12 @@ from hilbench.bus.messages import (
     SbwTargetAngle,
     TickPhase,
 )
+from hilbench.core.build import build_sbw, max_steps
+from hilbench.core.cores import LatchEvent
 from hilbench.delay.types import Command
 from hilbench.errors import NodeError
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
-from hilbench.sim.cores import LatchEvent
-from hilbench.sim.runner import build_sbw, max_steps
 
 _DIAG_HISTORY = 256  # GW_Diag delays kept (by wire seq) for the arrival times of forwards
 

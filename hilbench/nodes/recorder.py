@@ -31,7 +31,7 @@ from typing import Any
 
 import can
 
-from hilbench.bus.convert import StreamGuards
+from hilbench.bus.domain import StreamGuards
 from hilbench.bus.factory import enlarge_socket_rcvbuf
 from hilbench.bus.log import CandumpLogWriter
 from hilbench.bus.messages import (

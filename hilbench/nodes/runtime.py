@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from hilbench.bus.factory import open_bus
+from hilbench.core.build import build_codec
 from hilbench.errors import ConfigError
 from hilbench.nodes.affinity import pin_lockstep, pin_this_thread
 from hilbench.nodes.base import Node
@@ -30,7 +31,6 @@ from hilbench.nodes.vcu import VcuNode
 from hilbench.realtime.sched import set_timer_slack, take_fifo
 from hilbench.scenario import Scenario
 from hilbench.settings import settings
-from hilbench.sim.runner import build_codec
 
 __all__ = ["RT_PRIORITIES", "make_node", "open_node", "run_node", "say", "tune_realtime"]
 

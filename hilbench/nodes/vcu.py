@@ -18,16 +18,16 @@ from typing import IO, Any
 
 import can
 
-from hilbench.bus.convert import FeedbackAssembler, StateAssembler, command_to_message
+from hilbench.bus.domain import FeedbackAssembler, StateAssembler, command_to_message
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
 from hilbench.control.base import ControlOutput
 from hilbench.control.plugin import GuardedController
+from hilbench.core.build import build_vcu
+from hilbench.core.trace import format_value
 from hilbench.delay.types import Command
 from hilbench.errors import BusError, NodeError
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
-from hilbench.sim.runner import build_vcu
-from hilbench.sim.trace import format_value
 from hilbench.vehicle.state import VehicleState
 
 __all__ = ["VCU_COLUMNS", "VcuNode"]

@@ -103,8 +103,8 @@ def calibrate(
     :data:`WARMUP`) and choose the dilation; with ``probe_dir`` a stall probe runs meanwhile
     (its files go there)."""
     from hilbench.bus.e2e import COUNTER_MODULO
-    from hilbench.sim.cores import sendable
-    from hilbench.sim.runner import build_bench
+    from hilbench.core.build import build_bench
+    from hilbench.core.cores import sendable
 
     bench = build_bench(scn, base_dir=base_dir)
     vcu, gw, sbw = bench.vcu, bench.gateway, bench.sbw

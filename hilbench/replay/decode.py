@@ -8,7 +8,7 @@ command or an SBW report logged before its period's state frames still lands in 
 (a log captured elsewhere need not hold one sender order: a kernel promises none for frames
 sent from different CPUs, docs/bench.md).
 
-The decoder judges every frame as the nodes do (:class:`~hilbench.bus.convert.StreamGuards`):
+The decoder judges every frame as the nodes do (:class:`~hilbench.bus.domain.StreamGuards`):
 foreign frames (unknown IDs, wrong lengths), bad CRCs and implausible counters are counted and
 ignored, so a log with fuzz or stray frames decodes to the clean run's records.  A last line
 cut off mid-way (a killed recorder) is skipped and counted.  The fault account comes from the
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hilbench.bus.codec import Codec
-from hilbench.bus.convert import LatchAssembler, StateAssembler, StreamGuards
+from hilbench.bus.domain import LatchAssembler, StateAssembler, StreamGuards
 from hilbench.bus.log import read_candump_log
 from hilbench.bus.messages import (
     BusMessage,
@@ -39,10 +39,10 @@ from hilbench.bus.messages import (
     VcuTargetAngle,
 )
 from hilbench.bus.wrap import unwrap, unwrap_s, unwrap_seq
+from hilbench.core.record import ControllerInfo, LatchInfo, StepRecord
 from hilbench.delay.types import Command
 from hilbench.errors import BusError, InputError
 from hilbench.faults.kinds import GATEWAY_FAULT_KINDS, kind_of_code
-from hilbench.sim.record import ControllerInfo, LatchInfo, StepRecord
 from hilbench.vehicle.state import VehicleState
 
 __all__ = [

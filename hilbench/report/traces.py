@@ -1,4 +1,4 @@
-"""Read a run's ``trace.csv`` (columns: :data:`hilbench.sim.trace.TRACE_COLUMNS`) into arrays.
+"""Read a run's ``trace.csv`` (columns: :data:`hilbench.core.trace.TRACE_COLUMNS`) into arrays.
 
 Units as written by the simulator: time s, positions m, angles rad, yaw rate rad/s; empty
 cells (e.g. ``applied_value`` before the first latch) become NaN.

@@ -11,11 +11,13 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
-from hilbench.resources import SCENARIOS_DIR
+from hilbench.errors import ConfigError
+from hilbench.resources import DEFAULT_DBC, SCENARIOS_DIR
 from hilbench.scenario.explain import one_line_error
 from hilbench.scenario.model import Scenario
 
 __all__ = [
+    "resolve_dbc",
     "resolve_fmu_file",
     "resolve_scenario_file",
     "resolve_trace_file",
@@ -78,3 +80,25 @@ def resolve_scenario_file(raw: str | None, field: str, scenario_path: Path) -> P
     raise one_line_error(
         file, field, f"expected an existing file, got {raw!r} (not found at {primary})"
     )
+
+
+def resolve_dbc(scn: Scenario, base_dir: Path | None) -> Path:
+    """The DBC file of the scenario (``bus.dbc_file``, else the repository's).
+
+    A relative path starts from ``base_dir`` (the scenario's directory; the working
+    directory when None); the file must lie inside that directory tree or the repository's
+    ``dbc/`` (symlinks followed), and exist.  Raises ConfigError naming the field.
+    """
+    raw = scn.bus.dbc_file
+    if raw is None:
+        return DEFAULT_DBC
+    base = (base_dir if base_dir is not None else Path.cwd()).resolve()
+    path = (base / raw).resolve()
+    roots = (base, DEFAULT_DBC.parent.resolve())
+    if not any(path.is_relative_to(r) for r in roots):
+        raise ConfigError(
+            f"bus.dbc_file: expected a path inside {roots[0]} or {roots[1]}, got {raw!r}"
+        )
+    if not path.is_file():
+        raise ConfigError(f"bus.dbc_file: expected an existing file, got {raw!r} ({path})")
+    return path

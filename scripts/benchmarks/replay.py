@@ -22,9 +22,9 @@ from hilbench.control import qp as qp_module
 from hilbench.control.base import ControlOutput
 from hilbench.control.predictive import PredictiveController
 from hilbench.control.qp import DenseQp, QpResult
+from hilbench.core.build import build_bench, max_steps
 from hilbench.delay.types import DelayFeedback
 from hilbench.scenario import Scenario, load_scenario
-from hilbench.sim.runner import build_bench, max_steps
 from hilbench.vehicle.state import VehicleState
 
 SCENARIOS: dict[str, Path] = {

@@ -181,7 +181,7 @@ def test_unknown_arrival_is_counted_not_invented() -> None:
 
 
 def test_latch_assembler_joins_parts_in_any_order_and_bounds_the_rest() -> None:
-    from hilbench.bus.convert import LatchAssembler
+    from hilbench.bus.domain import LatchAssembler
 
     sbw, vcu = Codec(), Codec()
     cmd = Command(3, 0.1, 0.04)

@@ -123,10 +123,12 @@ def test_python_m_hilbench_version() -> None:
 
 def test_schema_imports_the_scenario_model_only() -> None:
     """``hilbench schema`` needs pydantic and the model, not python-can, cantools, asammdf or
-    numpy (hilbench.tools loads its exporters on first use)."""
+    numpy (hilbench.convert loads its exporters on first use)."""
     mods, out = _heavy_after("schema")
     assert json.loads(out)["title"] == "hilbench scenario"
     assert {m.split(".")[0] for m in mods} <= {"pydantic"}
-    code = "import hilbench.tools.schema, sys; print(sorted({'asammdf', 'can'} & set(sys.modules)))"
+    code = (
+        "import hilbench.scenario.schema, sys; print(sorted({'asammdf', 'can'} & set(sys.modules)))"
+    )
     proc = _python("-c", code)
     assert proc.stdout.strip() == "[]", proc.stderr

@@ -370,8 +370,8 @@ def test_crash_mid_run_leaves_the_old_run_whole(
 ) -> None:
     """A run that fails after it started writing leaves no half-new directory: the target
     keeps the earlier run (complete: true is true of every file in it)."""
+    from hilbench.core.record import RunRecorder, StepRecord
     from hilbench.errors import HilbenchError
-    from hilbench.sim.record import RunRecorder, StepRecord
 
     real = RunRecorder.add
     calls = {"n": 0}

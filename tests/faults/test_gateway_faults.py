@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hilbench.bus import Codec, GwDiag, GwFault
+from hilbench.core.seeds import stream
 from hilbench.faults import GATEWAY_FAULT_KINDS, FaultInjector
 from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
@@ -22,7 +23,6 @@ from hilbench.scenario.model import (
     ReorderConfig,
 )
 from hilbench.sim.runner import simulate
-from hilbench.sim.seeds import stream
 from tests.helpers import assert_nothing_lost, interfaces, log_counts, scenario_file
 
 from .conftest import FaultTable

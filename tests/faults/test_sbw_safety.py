@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 
 from hilbench.bus import E2EVerdict, SafeReaction
+from hilbench.core.build import build_sbw, counter_window
+from hilbench.core.cores import SbwPlantCore
 from hilbench.delay.types import Command
 from hilbench.scenario import load_scenario
-from hilbench.sim.cores import SbwPlantCore
-from hilbench.sim.runner import build_sbw, counter_window
 from hilbench.vehicle import VehiclePlant
 from tests.helpers import scenario_file
 

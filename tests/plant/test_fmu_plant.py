@@ -23,11 +23,12 @@ from typer.testing import CliRunner
 
 from hilbench.bus.netns import netns_available
 from hilbench.cli.app import app
+from hilbench.core.build import build_sbw
 from hilbench.errors import ConfigError, NodeError
 from hilbench.nodes import run_bench
 from hilbench.plant import PlantError
 from hilbench.scenario import Scenario, load_scenario
-from hilbench.sim.runner import build_sbw, simulate
+from hilbench.sim.runner import simulate
 
 from .fmu_helpers import FMU_PLANT, write_scenario
 

@@ -12,9 +12,10 @@ from hilbench.cli.app import app
 from hilbench.control.plugin import PluginError, entry_point_names, load_factory
 from hilbench.control.predictive import PredictiveController
 from hilbench.control.registry import BUILTINS, build_controller
+from hilbench.core.build import build_vcu
 from hilbench.errors import ConfigError
 from hilbench.scenario import load_scenario
-from hilbench.sim.runner import build_vcu, simulate
+from hilbench.sim.runner import simulate
 
 from .conftest import example_entry_points, write_scenario
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hilbench.core.cores import VcuCore
 from hilbench.scenario import load_scenario
-from hilbench.sim.cores import VcuCore
 from hilbench.sim.runner import simulate
 from tests.helpers import SCENARIOS
 

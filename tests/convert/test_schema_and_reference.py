@@ -12,13 +12,13 @@ from typer.testing import CliRunner
 
 from hilbench.cli.app import app
 from hilbench.scenario.model import ControllerConfig, Scenario
-from hilbench.tools.scenario_ref import (
+from hilbench.scenario.reference import (
     REFERENCE_DOC,
     collect_blocks,
     render_scenario_reference,
     unit_of,
 )
-from hilbench.tools.schema import scenario_schema_text
+from hilbench.scenario.schema import scenario_schema_text
 from tests.helpers import ROOT
 
 SCRIPT = ROOT / "scripts" / "gen_scenario_reference.py"
@@ -96,7 +96,7 @@ def test_generator_check_exit_code(tmp_path: Path, stale: bool) -> None:
 
 def test_schema_metrics_prints_the_run_metrics_schema(tmp_path: Path) -> None:
     from hilbench.metrics.model import RunMetrics
-    from hilbench.tools.schema import metrics_schema_text
+    from hilbench.metrics.schema import metrics_schema_text
 
     res = CliRunner().invoke(app, ["schema", "--metrics"])
     assert res.exit_code == 0, res.output

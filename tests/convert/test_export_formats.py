@@ -9,8 +9,7 @@ from pathlib import Path
 import can
 import pytest
 
-from hilbench.errors import ConfigError, InputError
-from hilbench.tools import (
+from hilbench.convert import (
     CanoeAscWriter,
     asc_date,
     assign_channels,
@@ -18,6 +17,7 @@ from hilbench.tools import (
     parse_channel_map,
     scan_log,
 )
+from hilbench.errors import ConfigError, InputError
 
 from .conftest import bench_frames, write_log
 

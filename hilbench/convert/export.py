@@ -1,9 +1,9 @@
 """Export a candump ``-L`` log to BLF, ASC, CSV or MF4 with python-can's writers.
 
-Two streaming passes (memory flat for any log length): :func:`~hilbench.tools.logscan.scan_log`
+Two streaming passes (memory flat for any log length): :func:`~hilbench.convert.logscan.scan_log`
 finds interfaces, IDs and the start of measurement, then every frame goes to the writer with
 its ``channel`` set to the interface's tool channel number (1-based, see
-:func:`~hilbench.tools.logscan.assign_channels`).  What each format carries:
+:func:`~hilbench.convert.logscan.assign_channels`).  What each format carries:
 
 =========  =======  ==========  ==============  =========================================
 format     channel  FD/BRS/ESI  stamp           message names
@@ -16,7 +16,7 @@ mf4        yes      yes         float           DBC attached to the file
 =========  =======  ==========  ==============  =========================================
 
 ``csv`` is python-can's ``CSVWriter`` format exactly (re-read by ``can.CSVReader`` and
-``can.logconvert``); ``--decoded`` is :class:`~hilbench.tools.signals_csv.SignalCsvWriter`.
+``can.logconvert``); ``--decoded`` is :class:`~hilbench.convert.signals_csv.SignalCsvWriter`.
 """
 
 from __future__ import annotations
@@ -42,16 +42,16 @@ from hilbench import __version__
 from hilbench.bus.codec import DEFAULT_DBC
 from hilbench.bus.log import read_candump_log
 from hilbench.constants import ExportFormat
-from hilbench.errors import ConfigError, InputError
-from hilbench.limits import DBC_MB, open_input
-from hilbench.tools.asc import CanoeAscWriter
-from hilbench.tools.logscan import (
+from hilbench.convert.asc import CanoeAscWriter
+from hilbench.convert.logscan import (
     LogSummary,
     assign_channels,
     interface_of,
     scan_log,
 )
-from hilbench.tools.signals_csv import SignalCsvWriter
+from hilbench.convert.signals_csv import SignalCsvWriter
+from hilbench.errors import ConfigError, InputError
+from hilbench.limits import DBC_MB, open_input
 
 __all__ = [
     "MF4_EXTRA",

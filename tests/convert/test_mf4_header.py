@@ -10,8 +10,8 @@ from cantools.database import Database
 
 from hilbench import __version__
 from hilbench.bus.log import read_candump_log
+from hilbench.convert import export_log
 from hilbench.resources import DEFAULT_DBC
-from hilbench.tools import export_log
 
 asammdf = pytest.importorskip("asammdf")
 

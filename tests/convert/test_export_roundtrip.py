@@ -12,7 +12,7 @@ import can
 import pytest
 
 from hilbench.bus import Codec, VcuTargetAngle, read_candump_log
-from hilbench.tools import export_log
+from hilbench.convert import export_log
 
 TOL_S = 1e-6
 
@@ -109,7 +109,7 @@ def test_mf4_round_trip(
     bench_log: Path, tmp_path: Path, batch: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pytest.importorskip("asammdf")
-    from hilbench.tools import export as export_module
+    from hilbench.convert import export as export_module
 
     monkeypatch.setattr(export_module._Mf4Writer, "BATCH", batch)
     out = tmp_path / "run.mf4"

@@ -1,11 +1,7 @@
-"""hilbench.tools: the CAN engineer's toolbox (log export, scenario and metrics schema, the
-scenario reference; the live model of a run is ``hilbench.live``).
+"""hilbench.convert: a candump log in the formats other CAN tools read (BLF, ASC, CSV, MF4).
 
-See ``docs/toolbox.md``.
-
-The names below are loaded on first use (PEP 562): ``hilbench schema`` and the scenario
-reference import ``hilbench.tools.schema`` alone, without python-can, cantools and asammdf,
-which the exporters pull in (1.25 s -> the scenario model's own cost).
+See ``docs/toolbox.md``.  The names below are loaded on first use (PEP 562), so importing the
+package does not pull in python-can, cantools and asammdf until an exporter is used.
 """
 
 from __future__ import annotations
@@ -14,8 +10,8 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from hilbench.tools.asc import ASC_FORMAT_VERSION, CanoeAscWriter, asc_date
-    from hilbench.tools.export import (
+    from hilbench.convert.asc import ASC_FORMAT_VERSION, CanoeAscWriter, asc_date
+    from hilbench.convert.export import (
         MF4_EXTRA,
         ExportFormat,
         ExportResult,
@@ -23,14 +19,14 @@ if TYPE_CHECKING:
         export_log,
         load_names_database,
     )
-    from hilbench.tools.logscan import (
+    from hilbench.convert.logscan import (
         MAX_CHANNEL,
         LogSummary,
         assign_channels,
         parse_channel_map,
         scan_log,
     )
-    from hilbench.tools.signals_csv import FIXED_COLUMNS, SignalCsvWriter
+    from hilbench.convert.signals_csv import FIXED_COLUMNS, SignalCsvWriter
 
 _WHERE = {
     "ASC_FORMAT_VERSION": "asc",
@@ -55,8 +51,8 @@ _WHERE = {
 def __getattr__(name: str) -> Any:
     module = _WHERE.get(name)
     if module is None:
-        raise AttributeError(f"module 'hilbench.tools' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"hilbench.tools.{module}"), name)
+        raise AttributeError(f"module 'hilbench.convert' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"hilbench.convert.{module}"), name)
 
 
 __all__ = [

@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 
+from hilbench.core.trace import TraceWriter
 from hilbench.delay.types import Command, LatchReport
 from hilbench.faults.kinds import GATEWAY_FAULT_KINDS
 from hilbench.metrics import MetricsAccumulator
 from hilbench.metrics.accumulator import SteadyStateModel
-from hilbench.sim.trace import TraceWriter
 from hilbench.track.base import Track
 from hilbench.vehicle.state import VehicleState
 
