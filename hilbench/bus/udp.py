@@ -23,6 +23,7 @@ original ``_recv_internal``.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import select
 import socket
@@ -42,6 +43,9 @@ __all__ = ["FilteredUdpMulticastBus", "bpf_program"]
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _SO_ATTACH_FILTER = getattr(socket, "SO_ATTACH_FILTER", 26)
 _SO_DETACH_FILTER = getattr(socket, "SO_DETACH_FILTER", 27)
+# Linux's IP_MULTICAST_ALL (linux/in.h): 1 by default, so a socket bound to ('', port) also
+# receives every group another socket of the namespace joined; 0: only its own group.
+_IP_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49)
 
 # python-can's pack_message: a msgpack fixmap of 11 entries whose first key is "timestamp"
 # (a float64) and second "arbitration_id".  Offsets from the UDP header (a socket filter of a
@@ -129,6 +133,9 @@ class FilteredUdpMulticastBus(UdpMulticastBus):
         super().__init__(*args, **kwargs)
         mc = self._multicast
         self._sock: socket.socket = mc._socket
+        if self._sock.family == socket.AF_INET:  # one channel, one group (docs/bench-bus.md)
+            with contextlib.suppress(OSError):  # not Linux: the option does not exist
+                self._sock.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
         self._lean = bool(getattr(mc, "timestamp_nanosecond", False))
         self._bufsize = int(mc.max_buffer)
         self._ancsize = int(getattr(mc, "received_ancillary_buffer_size", 0))

@@ -8,9 +8,8 @@ it pays twice:
   frames sent from two CPUs have no promised order; with every clocked node on one CPU there
   is one backlog and one order for every reader, as on a real CAN bus (docs/bench.md);
 * **no cross-CPU wake-ups** on ``virtual``, where the nodes are threads of one process that
-  hand the turn to each other: waking a thread on another, idle, CPU costs tens of
-  microseconds on this VM, ten times per period; on one CPU the run phase went from 5.9-6.1x
-  to 8.4-8.6x real time (alternating runs, docs/bench-bus.md).
+  hand the turn to each other: waking a thread on another, idle, CPU is dear, and it happens
+  about ten times per period (the figures: docs/bench-bus.md).
 
 ``HILBENCH_LOCKSTEP_CPU`` (hilbench.settings, docs/settings.md): ``auto`` (default, the lowest
 CPU this process may use), a CPU number, or ``off``.

@@ -24,10 +24,9 @@ if not Path("/sys/class/net/vcan1").exists():
 
 
 #: differences that are bugs, reported (strict: the test says when they are fixed)
-_KNOWN_BUGS: dict[tuple[str, str], str] = {
-    ("udp-netns", "separate_channels"): "inside one namespace a udp-netns bus also hears "
-    "another channel (python-can binds ('', port); Linux's IP_MULTICAST_ALL default)",
-}
+# (backend, check) -> the known bug, run as a strict xfail (it fails here once fixed); the
+# udp-netns channels heard each other until the bus set IP_MULTICAST_ALL=0 (bus/udp.py).
+_KNOWN_BUGS: dict[tuple[str, str], str] = {}
 
 
 def backends() -> list[object]:
