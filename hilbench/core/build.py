@@ -43,6 +43,7 @@ __all__ = [
     "latch_info",
     "max_steps",
     "model_params",
+    "warm_up_vcu",
 ]
 
 
@@ -82,6 +83,32 @@ def build_vcu(scn: Scenario) -> VcuCore:
         scenario=scn,
     )
     return VcuCore(controller)
+
+
+def warm_up_vcu(scn: Scenario) -> None:
+    """One throwaway controller step, on a VCU core of its own, at the track's start.
+
+    A realtime VCU node calls this before it reports ready: the first step of a fresh process
+    pays its one-time costs (lazy imports, first use of the solver and numpy paths; measured in
+    the VM: 455 ms against a 47 ms warm worst), and the dilation calibration, when its own
+    process is already warm, cannot see them.  The node's own core is not touched.
+    """
+    from hilbench.vehicle.state import VehicleState
+
+    core = build_vcu(scn)
+    track = make_track(scn.track, speed_mps=scn.vx_mps, mu=scn.vehicle.mu)
+    x0 = track.x_start
+    state = VehicleState(
+        t=0.0,
+        x=x0,
+        y=float(track.y(x0)),
+        psi=float(track.heading(x0)),
+        vx=scn.vx_mps,
+        vy=0.0,
+        r=0.0,
+        delta=0.0,
+    )
+    core.step(state)
 
 
 def _delay_bound(sampler: DelaySampler) -> float | None:

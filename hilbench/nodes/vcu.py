@@ -11,6 +11,7 @@ sends the core's fallback (clip, or hold for NaN), counted in ``command_fallback
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import time
 from pathlib import Path
@@ -22,7 +23,7 @@ from hilbench.bus.domain import FeedbackAssembler, StateAssembler, command_to_me
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
 from hilbench.control.base import ControlOutput
 from hilbench.control.plugin import GuardedController
-from hilbench.core.build import build_vcu
+from hilbench.core.build import build_vcu, warm_up_vcu
 from hilbench.core.trace import format_value
 from hilbench.delay.types import Command
 from hilbench.errors import BusError, NodeError
@@ -177,6 +178,10 @@ class VcuNode(Node):
             k += 1
 
     def run_realtime(self) -> None:
+        # the first step's one-time costs before the clock runs; a controller that fails here
+        # fails again in the run, where the node handles it
+        with contextlib.suppress(Exception):
+            warm_up_vcu(self.scn)
         t0 = self.await_start(self.handle)
         dil, ts = self.scn.clock.factor, self.scn.ts_s
         self.state = NodeState.RUNNING
