@@ -1,4 +1,4 @@
-"""The bench codec: typed messages <-> ``can.Message``, all packing through cantools.
+"""The bench codec: typed messages <-> ``can.Message``, packed as cantools packs them.
 
 One :class:`Codec` per node (it holds that node's transmit alive counters and receive counter
 state; it is not meant to be shared between threads).  The database is loaded once per path
@@ -12,11 +12,11 @@ never drops a frame.  Timestamp and sequence wrap helpers live in :mod:`hilbench
 and are re-exported here.
 
 Speed (docs/bench-bus.md): what each message needs is derived once per DBC (``_Frame``,
-``_Field``, ``_Check``); a frame is packed once, by ``Message.encode(strict=False)`` after the
-codec has applied cantools' strict range rule itself, and its CRC byte is then filled in;
-decoding uses ``Message.decode_simple``.  The bytes are those of a strict two-pass encode
-(tests/bus/test_codec_fastpath.py).
-"""
+``_Field``, ``_Check``); a frame is packed once, after the codec has applied cantools' strict
+range rule itself, and its CRC byte is then filled in: by :mod:`hilbench.bus.packing` where it
+covers the message (its bits as one int; cantools' conversions), else ``Message.encode(strict=
+False)`` / ``Message.decode_simple``.  The bytes are those of a strict two-pass cantools encode
+(tests/bus/test_codec_fastpath.py, tests/bus/test_packing.py)."""
 
 from __future__ import annotations
 
@@ -59,6 +59,7 @@ from hilbench.bus.messages import (
     VehSteering,
     VehVelocity,
 )
+from hilbench.bus.packing import Packer, packer_for
 from hilbench.bus.wrap import s_to_wire_us, unwrap_s, unwrap_seq, unwrap_us, wrap_seq
 from hilbench.errors import BusError, InputError
 from hilbench.limits import DBC_MB, open_input
@@ -151,6 +152,7 @@ class _Frame:
     fields: tuple[_Field, ...]
     checks: tuple[_Check, ...]
     fast: bool  # the fields (+ E2E signals) are exactly the message's signals: own checks
+    packer: Packer | None  # fast frames whose bits bus/packing.py packs (cantools' equal)
 
 
 def _attr(message: DbcMessage, name: str) -> Any:
@@ -213,6 +215,7 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
         crc_byte = crc.start // 8
         used |= {_CRC, _ALIVE}
     did = 0 if data_id is None else int(data_id)
+    fast = used == set(signals) and not message.is_container and not message.is_multiplexed()
     return _Frame(
         name=name,
         message=message,
@@ -224,7 +227,8 @@ def _check_layout(path: str, message: DbcMessage) -> _Frame:
         crc_init=crc8_sae_j1850((did & 0xFF, (did >> 8) & 0xFF)) ^ 0xFF,
         fields=tuple(_field(spec, signals[spec.signal]) for spec in cls.FIELDS),
         checks=tuple(_check(s) for s in message.signals),
-        fast=used == set(signals) and not message.is_container and not message.is_multiplexed(),
+        fast=fast,
+        packer=packer_for(message) if fast else None,
     )
 
 
@@ -319,11 +323,9 @@ class Codec:
         """``msg`` as a ``can.Message`` (CRC and, unless ``msg.alive`` is set, counter filled).
 
         Raises :class:`BusError` naming message and signal for a value out of the DBC range,
-        NaN, infinite or of the wrong type.  The packing is cantools' (``Message.encode``);
-        the codec applies cantools' strict range rule itself (:class:`_Check`) and packs once:
-        the CRC signal is one whole byte (checked when the DBC is loaded), so the CRC over the
-        frame packed with CRC 0 goes into that byte, as a second cantools pack would put it.
-        """
+        NaN, infinite or of the wrong type (cantools' strict rule, :class:`_Check`).  Packed
+        once: the CRC signal is one whole byte (checked when the DBC is loaded), so the CRC
+        over the frame packed with CRC 0 goes into that byte, as a second pack would put it."""
         name = msg.frame_name()
         frame = self._frame(name)
         if not isinstance(msg, frame.cls):
@@ -393,7 +395,10 @@ class Codec:
         if len(data) != f.message.length:
             raise BusError(f"{f.name}: expected {f.message.length} data bytes, got {len(data)}")
         try:
-            values = f.message.decode_simple(data, decode_choices=False, scaling=True)
+            if f.packer is not None:
+                values = f.packer.unpack(data)
+            else:
+                values = f.message.decode_simple(data, decode_choices=False, scaling=True)
         except (cantools.database.DecodeError, ValueError) as exc:
             raise BusError(f"{f.name}: cannot decode {data.hex().upper()}: {exc}") from exc
         kwargs: dict[str, Any] = {fld.attr: fld.convert(values[fld.signal]) for fld in f.fields}
@@ -401,7 +406,7 @@ class Codec:
             kwargs.update(f.fixed)
         if f.data_id is not None:
             b = f.crc_byte
-            alive = int(values[_ALIVE])  # type: ignore[arg-type]  # unscaled ints
+            alive = int(values[_ALIVE])  # unscaled ints
             crc_ok = crc8_sae_j1850(data[:b] + data[b + 1 :], init=f.crc_init) == values[_CRC]
             kwargs["alive"] = alive
             kwargs["e2e"] = self._rx.check(f.name, alive, crc_ok)
@@ -430,6 +435,10 @@ def _pack(frame: _Frame, values: dict[str, int | float]) -> bytes:
                     f"{frame.name}: cannot encode: signal {chk.signal} value {v!r} outside "
                     f"[{chk.minimum}, {chk.maximum}]"
                 )
+    if frame.packer is not None:
+        data = frame.packer.pack(values)
+        if data is not None:
+            return data
     try:
         return bytes(frame.message.encode(values, scaling=True, padding=False, strict=strict))
     except (cantools.database.EncodeError, ValueError, KeyError, OverflowError) as exc:

@@ -53,28 +53,33 @@ class DelayEstimator:
 
     def update(self, feedback: DelayFeedback) -> None:
         """Ingest the reports that arrived since the previous controller step."""
-        for a in feedback.arrivals:
-            d = a.arrived_s - a.sent_s
-            if len(self._net) == self._net.maxlen:
-                self._forget(self._net[0])
-            self._net.append(d)
-            if math.isnan(d):
-                self._net_nans += 1
-            else:
-                bisect.insort(self._net_sorted, d)
-            self.last_network_delay_s = d
-            self.recovered[a.seq] = d
-            if len(self.recovered) > 4 * self.cfg.window:
-                self.recovered.pop(next(iter(self.recovered)))
-        for lr in feedback.latches:
-            if lr.sent_s is None:
-                continue
-            age = math.floor((lr.latched_s - lr.sent_s) / self.ts + 0.5)
-            age = min(max(age, 0), self.cfg.ceiling_steps)
-            if len(self._ages) == self._ages.maxlen:
-                self._counts[self._ages[0]] -= 1
-            self._ages.append(age)
-            self._counts[age] += 1
+        if feedback.arrivals:
+            net, recovered, keep = self._net, self.recovered, 4 * self.cfg.window
+            for a in feedback.arrivals:
+                d = a.arrived_s - a.sent_s
+                if len(net) == net.maxlen:
+                    self._forget(net[0])
+                net.append(d)
+                if math.isnan(d):
+                    self._net_nans += 1
+                else:
+                    bisect.insort(self._net_sorted, d)
+                self.last_network_delay_s = d
+                recovered[a.seq] = d
+                if len(recovered) > keep:
+                    del recovered[next(iter(recovered))]
+        if feedback.latches:
+            ages, counts = self._ages, self._counts
+            ceiling = self.cfg.ceiling_steps
+            for lr in feedback.latches:
+                if lr.sent_s is None:
+                    continue
+                age = math.floor((lr.latched_s - lr.sent_s) / self.ts + 0.5)
+                age = min(max(age, 0), ceiling)
+                if len(ages) == ages.maxlen:
+                    counts[ages[0]] -= 1
+                ages.append(age)
+                counts[age] += 1
 
     def _forget(self, d: float) -> None:
         if math.isnan(d):

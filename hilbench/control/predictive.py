@@ -82,6 +82,9 @@ class _Refs:
     y: FloatArray
 
 
+_Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
 class PredictiveController:
     """Set up once; ``step`` once per period.  Never returns NaN (falls back, counts it)."""
 
@@ -113,6 +116,7 @@ class PredictiveController:
         self._qps: dict[tuple[int, int, int, int], QpSolver] = {}
         self._pts: dict[int, IntArray] = {}
         self._shapes: dict[tuple[int, int, int], QpShape] = {}
+        self._bufs: dict[tuple[int, int, int], _Buffers] = {}
         self._step_counts: dict[int, FloatArray] = {}
         self._failures = 0
         self._relaxations = 0
@@ -120,13 +124,15 @@ class PredictiveController:
         self.use_kernel = kernels.enabled()
         self._mp = np.array([params.mass, params.iz, params.lf, params.lr, params.cf, params.cr])
         self._kind_code = {"none": 0, "fixed": 1, "uncertain": 2}[strategy.delay_model]
-        # step_kernel.build_qp's scalars; vx and the last command are set each step
+        # step_kernel.build_qp_into's scalars; vx and the last command are set each step
         self._scal = np.array(
             [
                 *(cfg.q_yaw, cfg.q_y, cfg.r_du_at(ts), cfg.rho, cfg.hard_penalty),
                 *(0.0, params.lf, params.lr, self.u_max, 0.0),
             ]
         )
+        self._floor_steps = cfg.delay_estimator.floor_steps
+        self._taylor_order = cfg.taylor_order
         self.reset()
 
     # -- bookkeeping -------------------------------------------------------------------------
@@ -197,6 +203,18 @@ class PredictiveController:
             self._shapes[key] = sh
         return sh
 
+    def _buffers(self, sh: QpShape) -> _Buffers:
+        """The compiled step's QP arrays of one shape (P, q, A, lo, hi, sc), reused every
+        step: filled by ``step_kernel.build_qp_into``, read by the solver before the next."""
+        key = (sh.np_, sh.nc, sh.a.shape[0])
+        bufs = self._bufs.get(key)
+        if bufs is None:
+            nz, m = sh.nc + 2, sh.a.shape[0]
+            bufs = (np.empty((nz, nz)), np.empty(nz), np.empty(sh.a.shape), np.empty(m),
+                    np.empty(m), np.empty(nz))  # fmt: skip
+            self._bufs[key] = bufs
+        return bufs
+
     def _qp(self, np_: int, nc: int, n_soft: int, n_hard: int) -> QpSolver:
         """The cached OSQP problem of one shape (z = [du_0..du_{Nc-1}, eps, eps_h])."""
         key = (np_, nc, n_soft, n_hard)
@@ -266,10 +284,10 @@ class PredictiveController:
                 kind,
                 est.median_age() if kind == 1 else 0,
                 est._counts,
-                est.observed,
-                self.cfg.delay_estimator.floor_steps,
+                len(est._ages),
+                self._floor_steps,
                 bound,
-                self.cfg.taylor_order,
+                self._taylor_order,
                 strategy.hard_constraints,
             )
         else:
@@ -280,7 +298,7 @@ class PredictiveController:
         delta, status, failed = self._solve(
             ad, cd, model, gammas, weights, x, np_, nc, state, vg, refs, reference
         )
-        past[1:] = past[:-1].copy()
+        past[1:] = past[:-1]  # numpy copies overlapping views through a buffer
         past[0] = delta
         return ControlOutput(
             delta=delta,
@@ -335,9 +353,10 @@ class PredictiveController:
             else:
                 heading_r, y_r = self.track.heading(xr), self.track.y(xr)
         if model is None:
-            scal = self._scal.copy()
+            scal = self._scal  # read by the kernel only; this step's two entries set here
             scal[5], scal[9] = vx, last
-            p, q, rows_a, lo, hi, sc = step_kernel.build_qp(
+            p, q, rows_a, lo, hi, sc = bufs = self._buffers(sh)
+            step_kernel.build_qp_into(
                 ad,
                 cd,
                 gammas,
@@ -355,18 +374,20 @@ class PredictiveController:
                 sh.a,
                 sh.lo,
                 sh.hi,
+                *bufs,
             )
         else:
             p, q, rows_a, lo, hi, sc = self._build_reference(
                 model, gammas, weights, x, np_, nc, sh, heading_r, y_r, vx, last
             )
         res = self._qp(np_, nc, sh.n_soft, sh.n_hard).solve(p, q, rows_a, lo, hi)
-        if res.ok and res.x is not None:
-            z = res.x * sc
-            self._plan = z[:nc].copy()
-            if sh.n_hard and z[nc + 1] > 1e-6:
+        sol = res.x
+        if res.ok and sol is not None:
+            self._plan = sol[:nc] * sc[:nc]  # unscaled moves (z = x sc)
+            if sh.n_hard and float(sol[nc + 1]) * float(sc[nc + 1]) > 1e-6:
                 self._relaxations += 1  # the state limits could not all be met
-            return self._clip(last + float(z[0])), res.status, False
+            u = last + float(self._plan[0])
+            return min(max(u, -self.u_max), self.u_max), res.status, False
         self._failures += 1
         if self._plan is not None and self._plan.size > 1:
             self._plan = np.append(self._plan[1:], 0.0)

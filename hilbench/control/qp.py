@@ -9,12 +9,13 @@ the values are gathered from dense matrices in the pattern's CSC order.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
-import osqp
-import scipy.sparse as sp
+
+if TYPE_CHECKING:  # OSQP (and scipy.sparse) load when an OSQP problem is set up: DAQP needs none
+    import scipy.sparse as sp
 
 from hilbench.errors import SolverError
 from hilbench.scenario.model import DaqpConfig, OsqpConfig
@@ -23,8 +24,6 @@ __all__ = ["DaqpQp", "DenseQp", "QpResult", "QpSolver"]
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
-
-_OK = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
 
 
 class QpSolver(Protocol):
@@ -50,6 +49,8 @@ class QpResult:
 
 
 def _pattern(mask: BoolArray) -> tuple[sp.csc_matrix, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    import scipy.sparse as sp
+
     m = sp.csc_matrix(mask.astype(np.float64))
     m.sort_indices()
     cols = np.repeat(np.arange(mask.shape[1]), np.diff(m.indptr))
@@ -60,6 +61,10 @@ class DenseQp:
     """min 1/2 z'Pz + q'z  s.t.  l <= A z <= u, with fixed patterns ``p_mask`` and ``a_mask``."""
 
     def __init__(self, p_mask: BoolArray, a_mask: BoolArray, settings: OsqpConfig) -> None:
+        import osqp
+
+        st = osqp.SolverStatus
+        self._ok = {int(st.OSQP_SOLVED), int(st.OSQP_SOLVED_INACCURATE)}
         n = p_mask.shape[0]
         if p_mask.shape != (n, n) or a_mask.shape[1] != n:
             raise SolverError(f"QP shape mismatch: P {p_mask.shape}, A {a_mask.shape}")
@@ -101,7 +106,11 @@ class DenseQp:
         if x0 is not None:
             self._solver.warm_start(x=x0)
         res = self._solver.solve(raise_error=False)
-        ok = res.info.status_val in _OK and res.x is not None and bool(np.all(np.isfinite(res.x)))
+        ok = (
+            res.info.status_val in self._ok
+            and res.x is not None
+            and bool(np.all(np.isfinite(res.x)))
+        )
         return QpResult(
             x=np.asarray(res.x) if ok else None,
             status=str(res.info.status),

@@ -24,7 +24,7 @@ import numpy.typing as npt
 from hilbench.kernels import njit
 
 __all__ = [
-    "build_qp",
+    "build_qp_into",
     "linearise_discretise",
     "prepare",
     "uncertain_gammas",
@@ -209,7 +209,7 @@ def uncertain_gammas(
 
 
 @njit
-def build_qp(
+def build_qp_into(
     ad: FloatArray,
     cd: FloatArray,
     gammas: FloatArray,
@@ -227,20 +227,23 @@ def build_qp(
     a0: FloatArray,
     lo0: FloatArray,
     hi0: FloatArray,
-) -> tuple[
-    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray
-]:  # pragma: no cover - compiled
-    """The scaled QP of one step: (P, q, A, lo, hi, sc), the constraint rows filled in on
-    copies of the shape's constant rows ``a0``, ``lo0``, ``hi0``, and the Jacobi scaling sc.
+    p_out: FloatArray,
+    q_out: FloatArray,
+    a_out: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    sc_out: FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """The scaled QP of one step into the caller's arrays (P (nz, nz), q, A of ``a0``'s
+    shape, lo, hi, sc (nz); the controller keeps one set per problem shape, so a step
+    allocates none): the constraint rows filled in on copies of the shape's constant rows
+    ``a0``, ``lo0``, ``hi0``, and the Jacobi scaling sc.
 
     ``scal`` = (q_yaw, q_y, r_du, rho, hard_penalty, vx, lf, lr, u_max, last)."""
     nz = nc + 2
-    a_out = a0.copy()
-    lo = lo0.copy()
-    hi = hi0.copy()
-    p_out = np.empty((nz, nz))
-    q_out = np.empty(nz)
-    sc_out = np.empty(nz)
+    a_out[:] = a0
+    lo[:] = lo0
+    hi[:] = hi0
     q_yaw, q_y, r_du, rho, hard_penalty = scal[0], scal[1], scal[2], scal[3], scal[4]
     vx, lf, lr, u_max, last = scal[5], scal[6], scal[7], scal[8], scal[9]
     nm, d1 = weights.shape
@@ -367,7 +370,6 @@ def build_qp(
             a_out[i, j] *= rn
         lo[i] *= rn
         hi[i] *= rn
-    return p_out, q_out, a_out, lo, hi, sc_out
 
 
 @njit

@@ -95,15 +95,15 @@ def tune_realtime(node: Node, role: str) -> dict[str, Any]:
 
 def _profiled_run(node: Node, role: str, out_dir: Path) -> None:
     """``node.run()``; under cProfile into ``$HILBENCH_PROFILE/node-<role>.prof`` when that
-    variable names a directory (``HILBENCH_PROFILE_CLOCK=cpu`` times with the process CPU
-    clock instead of the wall clock).  cProfile follows the calling thread only."""
+    variable names a directory (``HILBENCH_PROFILE_CLOCK=cpu`` times with the calling thread's
+    CPU clock instead of the wall clock: on ``virtual`` the nodes are threads of one process,
+    and a process clock would charge each with the others' work).  cProfile follows the
+    calling thread only."""
     conf = settings()
     if not conf.profile:
         node.run()
         return
-    prof = (
-        cProfile.Profile(time.process_time) if conf.profile_clock == "cpu" else cProfile.Profile()
-    )
+    prof = cProfile.Profile(time.thread_time) if conf.profile_clock == "cpu" else cProfile.Profile()
     prof.enable()
     try:
         node.run()

@@ -11,13 +11,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-from scipy import sparse
 
 from hilbench.errors import SolverError
 from hilbench.track.base import FloatArray
+
+if TYPE_CHECKING:  # scipy is imported by the fit only: a node that evaluates a path needs none
+    from scipy import sparse
 
 __all__ = ["Gate", "GatedFit", "UniformQuinticSpline", "fit_gated_path", "lane_gates"]
 
@@ -116,6 +119,8 @@ class UniformQuinticSpline:
 
     def design(self, x: FloatArray, nu: int) -> sparse.csr_matrix:
         """Sparse (len(x), n + 5) matrix A with A @ coef = d^nu y/dx^nu at x in [x0, x1]."""
+        from scipy import sparse
+
         _, i = self._locate(x)
         cols = i[:, None] + np.arange(6)
         rows = np.repeat(np.arange(x.size), 6)
@@ -194,6 +199,8 @@ def fit_gated_path(
     curvature_rate_max: float | None,
 ) -> GatedFit:
     """The two LPs of :class:`Iso3888Followable` (see there); returns the spline and ratios."""
+    from scipy import sparse
+
     n = max(2, math.ceil((x1 - x0) / knot - 1e-9))
     base = UniformQuinticSpline(x0, (x1 - x0) / n, np.zeros(n + 5))
     m = n + 5

@@ -103,7 +103,7 @@ def profile_breakdown(scn: Scenario, rec: Recording) -> dict[str, Any]:
         patched(pm, "continuous_jacobian", timers.wrap(lin, continuous_jacobian)),
         patched(pm, "discretise", timers.wrap(lin, discretise)),
         patched(sk, "prepare", timers.wrap(lin, sk.prepare)),
-        patched(sk, "build_qp", timers.wrap(BUCKETS[5], sk.build_qp)),
+        patched(sk, "build_qp_into", timers.wrap(BUCKETS[5], sk.build_qp_into)),
         patched(pm, "predict_stacked", timers.wrap("prediction (Eq. 10-12)", predict_stacked)),
         patched(osqp.OSQP, "update", timers.wrap(BUCKETS[8], osqp_update)),
         patched(osqp.OSQP, "solve", timers.wrap(BUCKETS[9], osqp_solve)),
