@@ -23,6 +23,7 @@ import os
 import subprocess
 import sys
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -77,21 +78,29 @@ def _hilbench(args: list[str], kernels: str) -> None:
         raise RuntimeError(f"{' '.join(args)} exited {proc.returncode}:\n{proc.stderr[-2000:]}")
 
 
-def collect(kernels: str, work: Path, names: list[str] | None = None) -> dict[str, Any]:
-    """Run every shipped scenario (or ``names``) in both modes and return their digests."""
-    result: dict[str, Any] = {}
+def collect(
+    kernels: str, work: Path, names: list[str] | None = None, jobs: int = 2
+) -> dict[str, Any]:
+    """Run every shipped scenario (or ``names``) in both modes and return their digests.
+    ``jobs`` runs (fresh processes) at a time: each run is its own process and directory, so
+    the order they run in cannot change what they write."""
+    runs: list[tuple[list[str], Path]] = []
     for scn in shipped():
         if names and scn.stem not in names:
             continue
         rel = str(scn.relative_to(ROOT))
         sim_dir, run_dir = work / f"{scn.stem}-sim", work / f"{scn.stem}-run"
-        _hilbench(
-            ["sim", rel, "--reproducible", "--seed", str(SEED), "--out", str(sim_dir)], kernels
-        )
-        _hilbench(
-            ["run", rel, "-i", "virtual", "--seed", str(SEED), "--out", str(run_dir)], kernels
-        )
-        result[scn.stem] = {"sim": digest_dir(sim_dir), "run": digest_dir(run_dir)}
+        seed = ["--seed", str(SEED)]
+        runs.append((["sim", rel, "--reproducible", *seed, "--out", str(sim_dir)], sim_dir))
+        runs.append((["run", rel, "-i", "virtual", *seed, "--out", str(run_dir)], run_dir))
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for fut in [pool.submit(_hilbench, args, kernels) for args, _ in runs]:
+            fut.result()
+    result: dict[str, Any] = {}
+    for scn in shipped():
+        if not names or scn.stem in names:
+            sim_dir, run_dir = work / f"{scn.stem}-sim", work / f"{scn.stem}-run"
+            result[scn.stem] = {"sim": digest_dir(sim_dir), "run": digest_dir(run_dir)}
     return result
 
 
@@ -122,11 +131,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", action="store_true", help="record the golden digests")
     ap.add_argument("--kernels", choices=("python", "numba"), action="append")
     ap.add_argument("--only", action="append", help="scenario stem (repeatable)")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="runs at a time")
     args = ap.parse_args(argv)
     status = 0
     for kernels in args.kernels or ["python", "numba"]:
         with tempfile.TemporaryDirectory(prefix="hilbench-golden-") as tmp:
-            got = collect(kernels, Path(tmp), args.only)
+            got = collect(kernels, Path(tmp), args.only, args.jobs)
         path = golden_path(kernels)
         if args.write:
             GOLDEN.mkdir(parents=True, exist_ok=True)

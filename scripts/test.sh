@@ -7,10 +7,12 @@
 #   vcan  pytest -m vcan inside a VM whose kernel has vcan (scripts/vm/run.py), or directly
 #         when this machine has vcan0.  In CI (CI=true) a VM that cannot start is a failure;
 #         elsewhere the tier is skipped with the reason printed.
+# The VM tier is the long pole (a software-emulated guest on one host CPU), so it starts first
+# and runs in the background while lint, mypy and the host tier use the other CPU; its output
+# is printed when it ends (README, "Test tiers": the timings of both ways).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 fail=0
-summary=()
 t_all=$SECONDS
 step() {
     local name=$1; shift
@@ -22,17 +24,18 @@ step() {
     [ $rc -eq 0 ] || fail=1
     return $rc
 }
-tier() {  # tier NAME LOGFILE CMD...: run a pytest tier, keep its closing line for the summary
-    local name=$1 log=$2; shift 2
-    local t0=$SECONDS
+tmp=$(mktemp -d)
+tier() {  # tier NAME CMD...: run a pytest tier; its closing line goes to $tmp/NAME.summary
+    local name=$1; shift
+    local log="$tmp/$name.log" t0=$SECONDS
     echo "== $name tier"
     "$@" 2>&1 | tee "$log"
     local rc=${PIPESTATUS[0]}
     if [ $rc -eq 5 ]; then echo "pytest collected no tests in the $name tier: a failure"; rc=1; fi
     local closing
     closing=$(grep -E "[0-9]+ (passed|failed|skipped|error)" "$log" | tail -n 1 | sed 's/=//g')
-    summary+=("$name tier: ${closing:-no result line} (exit $rc, $((SECONDS - t0)) s)")
-    [ $rc -eq 0 ] || fail=1
+    echo "$name tier: ${closing:-no result line} (exit $rc, $((SECONDS - t0)) s)" \
+        >"$tmp/$name.summary"
     return $rc
 }
 
@@ -48,35 +51,54 @@ if [ ! -e /sys/class/net/vcan0 ]; then
         fail=$before
     fi
 fi
+# the vcan tier first, in the background (see the top); its exit code goes to vcan.rc
+vcan_pid=""
+trap 'if [ -n "$vcan_pid" ]; then pkill -TERM -P "$vcan_pid"; fi; exit 130' INT TERM
+vcan_tier() {
+    if [ -e /sys/class/net/vcan0 ]; then
+        tier vcan .venv/bin/pytest -q -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
+        return $?
+    fi
+    # pure-Python kernels in the VM: numba would compile them inside a software-emulated
+    # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
+    tier vcan python3 scripts/vm/run.py --timeout 3000 -- \
+        env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
+        --timeout 900 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
+}
+if [ -e /sys/class/net/vcan0 ] || [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
+    echo "== vcan tier: started in the background (printed when it ends)"
+    t_vcan=$SECONDS
+    (
+        vcan_tier
+        echo $? >"$tmp/vcan.rc"
+    ) >"$tmp/vcan.out" 2>&1 &
+    vcan_pid=$!
+else
+    echo "vcan tier skipped: no VM here (scripts/vm/setup.sh failed); in CI this fails"
+fi
+
 step "ruff check" .venv/bin/ruff check .
 step "ruff format" .venv/bin/ruff format --check .
 step "mypy" .venv/bin/mypy
 
-tmp=$(mktemp -d)
-tier host "$tmp/host.log" .venv/bin/pytest -q -m "not vcan" "$@"
+tier host .venv/bin/pytest -q -m "not vcan" "$@" || fail=1
 
-if [ -e /sys/class/net/vcan0 ]; then
-    tier vcan "$tmp/vcan.log" .venv/bin/pytest -q -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
-else
-    before=$fail
-    if [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
-        # pure-Python kernels in the VM: numba would compile them inside a software-emulated
-        # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
-        tier vcan "$tmp/vcan.log" python3 scripts/vm/run.py --timeout 3000 -- \
-            env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
-            --timeout 900 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
-        rc=$?
-        if [ $rc -eq 3 ] && [ "${CI:-}" != "true" ]; then
-            echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"
-            fail=$before
-        fi
-    else
-        echo "vcan tier skipped: no VM here (scripts/vm/setup.sh failed); in CI this fails"
+if [ -n "$vcan_pid" ]; then
+    echo "== waiting for the vcan tier ($((SECONDS - t_vcan)) s so far)"
+    wait "$vcan_pid"
+    cat "$tmp/vcan.out"
+    rc=$(cat "$tmp/vcan.rc" 2>/dev/null || echo 1)
+    if [ "$rc" -eq 3 ] && [ ! -e /sys/class/net/vcan0 ] && [ "${CI:-}" != "true" ]; then
+        echo "vcan tier skipped: the VM could not start here (see above); in CI this fails"
+    elif [ "$rc" -ne 0 ]; then
+        fail=1
     fi
 fi
 
 echo
 echo "== summary ($((SECONDS - t_all)) s in all)"
-for line in "${summary[@]}"; do echo "$line"; done
+for name in host vcan; do
+    [ -f "$tmp/$name.summary" ] && cat "$tmp/$name.summary"
+done
 rm -rf "$tmp"
 exit $fail

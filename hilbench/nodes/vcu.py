@@ -19,6 +19,7 @@ from typing import IO, Any
 
 import can
 
+from hilbench import kernels
 from hilbench.bus.domain import FeedbackAssembler, StateAssembler, command_to_message
 from hilbench.bus.messages import BusMessage, ClockAck, ClockTick, NodeId, NodeState, TickPhase
 from hilbench.control.base import ControlOutput
@@ -147,6 +148,12 @@ class VcuNode(Node):
         self._send_command(self.core.hold(now_s))
 
     def run_lockstep(self) -> None:
+        if kernels.enabled() and self.scn.controller.kind != "plugin":
+            # the compiled kernels load from numba's cache on their first call (~1 s of CPU
+            # in a fresh process, importing scipy.linalg among others): before READY, not in
+            # the first period.  Not for a plugin, whose module may count or keep its calls.
+            with contextlib.suppress(Exception):
+                warm_up_vcu(self.scn)
         self.ready()
 
         def started(m: BusMessage) -> bool:

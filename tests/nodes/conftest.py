@@ -10,6 +10,7 @@ from hilbench.nodes import BenchResult, run_bench
 from hilbench.scenario import Scenario, load_scenario
 from hilbench.sim.runner import SimResult, simulate
 from tests.helpers import PAPER, interfaces
+from tests.vcan_run import readme_run
 
 _bench: dict[tuple[str, int, str], BenchResult] = {}
 _sim: dict[tuple[int, bool], SimResult] = {}
@@ -38,6 +39,10 @@ def bench_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def bench_run(base: Path, interface: str, seed: int, tag: str = "a") -> BenchResult:
     key = (interface, seed, tag)
+    if interface == "socketcan" and seed == 1 and tag == "a":
+        # the paper's own seed on vcan0: the README's run, shared with tests/vcan (minutes in
+        # the VM each; tests/vcan_run.py)
+        return readme_run(base / "readme-run").result
     if key not in _bench:
         _bench[key] = run_bench(
             paper(seed),

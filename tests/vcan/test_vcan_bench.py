@@ -17,8 +17,7 @@ from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
 from tests.helpers import PAPER
-
-from .conftest import Recorded
+from tests.vcan_run import ReadmeRun as Recorded
 
 QUANT_BOUND_M = 5e-5  # as tests/nodes/test_bench_vs_sim.py (derivation there)
 

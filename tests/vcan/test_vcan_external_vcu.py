@@ -56,13 +56,14 @@ def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Pa
     )
     args += ["--timeout", "600"]
     side = process_sidecar(lambda ctx: args, got)
-    scn = scenario("realtime", 6.0, extra={**EXTERNAL, "clock.dilation": 40.0})
+    # 2.5 s (125 periods, 100 s of wall time at dilation 40): every tenth answer dropped
+    scn = scenario("realtime", 2.5, extra={**EXTERNAL, "clock.dilation": 40.0})
     res = external_run(tmp_path / "rt", "socketcan", "vcan0", side, scn)
     assert got["code"] == 0, got["stderr"]
     m: dict[str, Any] = res.metrics
     assert m["complete"] is True
     ext = m["external_vcu"]
-    assert ext["mode"] == "realtime" and ext["samples"] >= 290
+    assert ext["mode"] == "realtime" and ext["samples"] >= 120
     assert ext["missed"] >= ext["samples"] // 10 - 2
     assert ext["answered"] + ext["missed"] == ext["samples"]
     assert ext["answered"] >= ext["samples"] // 2

@@ -23,8 +23,12 @@ def test_fmu_plant_on_vcan0_equals_the_native_plant(tmp_path: Path) -> None:
     pytest.importorskip("fmpy")
     pytest.importorskip("pythonfmu")
     build_test_fmu(tmp_path)
-    fmu = load_scenario(write_scenario(tmp_path, FMU_PLANT, name="fmu"))
-    native = load_scenario(write_scenario(tmp_path, {"kind": "single-track"}, name="native"))
+    # 2 s of the paper's scenario (100 periods, ~1300 frames): the property is frame-for-frame
+    # equality, which a longer run only repeats at minutes per simulated second in the VM
+    fmu = load_scenario(write_scenario(tmp_path, FMU_PLANT, name="fmu", duration_s=2.0))
+    native = load_scenario(
+        write_scenario(tmp_path, {"kind": "single-track"}, name="native", duration_s=2.0)
+    )
     res = run_bench(
         fmu,
         out_dir=tmp_path / "vcan",
@@ -43,5 +47,5 @@ def test_fmu_plant_on_vcan0_equals_the_native_plant(tmp_path: Path) -> None:
     )
     assert res.metrics["complete"] is True
     ours = _frames(tmp_path / "vcan" / "bus.log")
-    assert len(ours) > 5000
+    assert len(ours) > 1000
     assert ours == _frames(tmp_path / "virtual" / "bus.log")

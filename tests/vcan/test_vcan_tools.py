@@ -24,8 +24,7 @@ from typer.testing import CliRunner
 
 from hilbench.bus.codec import DEFAULT_DBC, Codec
 from hilbench.cli.app import app
-
-from .conftest import Recorded
+from tests.vcan_run import ReadmeRun as Recorded
 
 #: Metrics that describe the run itself (bus, timing), not what the frames say.
 RUN_ONLY = {"bus", "complete", "faults", "relaxations", "deadline_misses"}
