@@ -63,7 +63,7 @@ vcan_tier() {
     # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
     tier vcan python3 scripts/vm/run.py --timeout 3000 -- \
         env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
-        --timeout 900 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
+        --timeout 900 --durations=30 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 }
 if [ -e /sys/class/net/vcan0 ] || [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
     echo "== vcan tier: started in the background (printed when it ends)"
@@ -81,7 +81,7 @@ step "ruff check" .venv/bin/ruff check .
 step "ruff format" .venv/bin/ruff format --check .
 step "mypy" .venv/bin/mypy
 
-tier host .venv/bin/pytest -q -m "not vcan" "$@" || fail=1
+tier host .venv/bin/pytest -q --durations=30 -m "not vcan" "$@" || fail=1
 
 if [ -n "$vcan_pid" ]; then
     echo "== waiting for the vcan tier ($((SECONDS - t_vcan)) s so far)"
