@@ -65,6 +65,9 @@ vcan_tier() {
         env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
         --timeout 900 --durations=30 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 }
+# the guest reads this tree read-only over 9p: without .pyc files every Python process in it
+# would compile hilbench and the tests from source, ~12x slower than here
+step "bytecode" .venv/bin/python -m compileall -q -j 0 hilbench tests scripts examples
 if [ -e /sys/class/net/vcan0 ] || [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
     echo "== vcan tier: started in the background (printed when it ends)"
     t_vcan=$SECONDS

@@ -11,6 +11,12 @@ it pays twice:
   hand the turn to each other: waking a thread on another, idle, CPU is dear, and it happens
   about ten times per period (the figures: docs/bench-bus.md).
 
+The pinned node processes also run under ``SCHED_BATCH``: a woken batch task does not preempt
+the running one, so the plant sends its seven frames of a sample before the VCU, woken by the
+first, gets the CPU and reads them all (instead of one context switch per frame). The order
+of the frames is the protocol's either way; measured: udp-netns run phase 0.63 -> 0.58 s for
+the paper's scenario, alternating runs (docs/benchmarks.md, "Session 8").
+
 ``HILBENCH_LOCKSTEP_CPU`` (hilbench.settings, docs/settings.md): ``auto`` (default, the lowest
 CPU this process may use), a CPU number, or ``off``.
 """
@@ -61,6 +67,9 @@ def pin_lockstep(role: str) -> int | None:
         os.sched_setaffinity(0, {cpu})
     except OSError as exc:
         raise ConfigError(f"{LOCKSTEP_CPU_ENV}: cannot pin to CPU {cpu} ({exc})") from exc
+    if hasattr(os, "SCHED_BATCH"):  # best effort: Linux, any user
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
     return cpu
 
 

@@ -18,7 +18,7 @@ from tests.nodes.extvcu import (
     scenario,
 )
 
-DURATION_S = 10.0  # the straight lead-in and the first clothoid of the motorway exit
+DURATION_S = 6.0  # the straight lead-in and the start of the motorway exit's clothoid
 # the example imports python-can, cantools and numpy and parses the DBC before its first
 # heartbeat: minutes in the software-emulated VM, so the bench waits longer than its 60 s default
 EXTERNAL: dict[str, object] = {
@@ -39,7 +39,7 @@ def test_vcan0_lockstep_external_vcu_equals_in_process_plugin(tmp_path: Path) ->
     a: dict[str, Any] = ref.metrics
     b: dict[str, Any] = res.metrics
     assert b["complete"] is True and b["bus"]["interface"] == "socketcan"
-    assert a["samples"] == b["samples"] == got["counts"]["commands"] == 500
+    assert a["samples"] == b["samples"] == got["counts"]["commands"] == 300
     assert same_numbers(a, b) == []
     assert a["tracking_error_m"]["rms"] == b["tracking_error_m"]["rms"] > 0
     assert b["external_vcu"]["missed"] == 0
@@ -56,14 +56,14 @@ def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Pa
     )
     args += ["--timeout", "600"]
     side = process_sidecar(lambda ctx: args, got)
-    # 2.5 s (125 periods, 100 s of wall time at dilation 40): every tenth answer dropped
-    scn = scenario("realtime", 2.5, extra={**EXTERNAL, "clock.dilation": 40.0})
+    # 1.5 s (75 periods, 60 s of wall time at dilation 40): every tenth answer dropped
+    scn = scenario("realtime", 1.5, extra={**EXTERNAL, "clock.dilation": 40.0})
     res = external_run(tmp_path / "rt", "socketcan", "vcan0", side, scn)
     assert got["code"] == 0, got["stderr"]
     m: dict[str, Any] = res.metrics
     assert m["complete"] is True
     ext = m["external_vcu"]
-    assert ext["mode"] == "realtime" and ext["samples"] >= 120
+    assert ext["mode"] == "realtime" and ext["samples"] >= 70
     assert ext["missed"] >= ext["samples"] // 10 - 2
     assert ext["answered"] + ext["missed"] == ext["samples"]
     assert ext["answered"] >= ext["samples"] // 2

@@ -1,5 +1,6 @@
 """Realtime on real vcan0 in the VM (~12x slower than the host): ``clock.dilation: auto``
-picks a dilation that leaves the bench no overrun, and every miss is attributed."""
+picks a dilation that leaves the bench no overrun, and every miss is attributed, per node.
+(A fixed dilation runs on vcan0 in tests/vcan/test_vcan_fuzz.py and test_vcan_external_vcu.py.)"""
 
 from __future__ import annotations
 
@@ -38,4 +39,9 @@ def test_auto_dilation_completes_with_zero_bench_overruns(tmp_path: Path) -> Non
     assert rt["probe"]["ok"] is True, rt["probe"]
     assert rt["bench_overruns"] == 0, rt
     assert rt["misses"] == m["deadline_misses"]
+    misses = m["deadline_misses"]
+    assert isinstance(misses, int) and misses >= 0
+    assert int(m["samples"]) >= 45  # type: ignore[call-overload]  # 1 s at Ts 0.02
+    nodes = m["bus"]["nodes"]  # type: ignore[index]
+    assert all("deadline_misses" in v for v in nodes.values())
     print(f"VM: dilation auto chose {chosen}; {rt['verdict']}; {rt['calibration']}")

@@ -27,7 +27,16 @@ from hilbench.cli.app import app
 from tests.vcan_run import ReadmeRun as Recorded
 
 #: Metrics that describe the run itself (bus, timing), not what the frames say.
-RUN_ONLY = {"bus", "complete", "faults", "relaxations", "deadline_misses"}
+#: (solver_*: the run's own timing, which the CLI run records and a replay cannot know)
+RUN_ONLY = {
+    "bus",
+    "complete",
+    "faults",
+    "relaxations",
+    "deadline_misses",
+    "solver_calls",
+    "solver_ms",
+}
 #: Messages the SBW/plant node sends (the DBC's transmitter SBW).
 PLANT_FRAMES = {m.frame_id for m in Codec().database.messages if m.senders == ["SBW"]}
 
