@@ -4,7 +4,8 @@ It is the README's command, run as written (``.venv/bin/hilbench run
 scenarios/paper-dlc-120.yaml -i socketcan -c vcan0``: three node processes and a recorder,
 default readiness settings) from a scratch directory that links the repository's ``.venv`` and
 ``scenarios/`` (so the README's relative paths resolve and ``runs/`` does not land in the
-checkout), with can-utils' ``candump -L vcan0`` recording beside it as the independent witness.
+checkout), with can-utils' ``candump -L vcan0`` recording beside it as the independent witness
+(moved into the run directory afterwards).
 A run of the paper's scenario costs minutes in the software-emulated VM; the README test, the
 witness tests (candump, canplayer, log2asc, cantools) and the bench-vs-simulation tests of
 tests/nodes (socketcan, seed 1: the scenario's own seed) all read this one run.
@@ -91,6 +92,8 @@ def readme_run(base: Path) -> ReadmeRun:
             + proc.stdout[-3000:]
             + proc.stderr[-3000:]
         )
+    # beside the run's files: `hilbench replay` of it finds vcu.csv there, as for bus.log
+    log = Path(shutil.move(log, run_dir / "candump.log"))
     stats = {
         f.stem.removeprefix("node-"): json.loads(f.read_text(encoding="utf-8"))
         for f in run_dir.glob("node-*.json")
