@@ -53,21 +53,27 @@ class DelayEstimator:
 
     def update(self, feedback: DelayFeedback) -> None:
         """Ingest the reports that arrived since the previous controller step."""
-        if feedback.arrivals:
+        arrivals = feedback.arrivals
+        if arrivals:
             net, recovered, keep = self._net, self.recovered, 4 * self.cfg.window
-            for a in feedback.arrivals:
+            srt, full, d = self._net_sorted, net.maxlen, 0.0
+            for a in arrivals:
                 d = a.arrived_s - a.sent_s
-                if len(net) == net.maxlen:
-                    self._forget(net[0])
+                if len(net) == full:
+                    old = net[0]
+                    if math.isnan(old):
+                        self._net_nans -= 1
+                    else:
+                        del srt[bisect.bisect_left(srt, old)]
                 net.append(d)
                 if math.isnan(d):
                     self._net_nans += 1
                 else:
-                    bisect.insort(self._net_sorted, d)
-                self.last_network_delay_s = d
+                    bisect.insort(srt, d)
                 recovered[a.seq] = d
                 if len(recovered) > keep:
                     del recovered[next(iter(recovered))]
+            self.last_network_delay_s = d
         if feedback.latches:
             ages, counts = self._ages, self._counts
             ceiling = self.cfg.ceiling_steps
@@ -80,12 +86,6 @@ class DelayEstimator:
                     counts[ages[0]] -= 1
                 ages.append(age)
                 counts[age] += 1
-
-    def _forget(self, d: float) -> None:
-        if math.isnan(d):
-            self._net_nans -= 1
-        else:
-            del self._net_sorted[bisect.bisect_left(self._net_sorted, d)]
 
     @property
     def observed(self) -> int:

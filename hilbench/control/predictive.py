@@ -131,6 +131,8 @@ class PredictiveController:
                 *(0.0, params.lf, params.lr, self.u_max, 0.0),
             ]
         )
+        self._steps0 = np.arange(0.0, self._np_hi + 1.0)  # 0, 1, ..., the longest horizon
+        self._steps0.setflags(write=False)
         self._floor_steps = cfg.delay_estimator.floor_steps
         self._taylor_order = cfg.taylor_order
         self.reset()
@@ -258,10 +260,8 @@ class PredictiveController:
             if reference is None:
                 curvature = float(track.curvature(state.x))
             else:  # x itself and the points of the longest horizon, in one evaluation
-                n_max = self._np_hi
-                xq = np.empty(n_max + 1)
-                xq[0] = state.x
-                xq[1:] = state.x + vg * self.ts * self._steps(n_max)
+                # x + (vg Ts) j for j = 0..n_max: j = 0 gives x itself, bit for bit
+                xq = state.x + vg * self.ts * self._steps0
                 y_all, heading_all, curv_all = reference(xq)
                 refs = _Refs(heading=heading_all[1:], y=y_all[1:])
                 curvature = float(curv_all[0])

@@ -130,13 +130,24 @@ class UniformQuinticSpline:
 
     def eval(self, x: FloatArray, nu: int = 0) -> FloatArray:
         """d^nu y/dx^nu at x (any shape), clamped to the constant extension outside."""
+        return self.eval_many(x, (nu,))[0]
+
+    def eval_many(self, x: FloatArray, nus: tuple[int, ...]) -> list[FloatArray]:
+        """:meth:`eval` for each order in ``nus``, the knot interval found once (the same
+        numbers: each order is the same expression on the same interval and block)."""
         flat = x.reshape(-1)
-        _, i = self._locate(flat)
+        t, i = self._locate(flat)
         block = self.coef[i[:, None] + np.arange(6)]
-        val = np.sum(self.rows(flat, nu) * block, axis=1)
-        if nu > 0:
-            val = np.where((flat < self.x0) | (flat > self.x1), 0.0, val)
-        out: FloatArray = val.reshape(x.shape)
+        outside = None
+        out: list[FloatArray] = []
+        for nu in nus:
+            rows: FloatArray = _monomials(t, nu) @ _BSPLINE5 / self.h**nu
+            val = np.sum(rows * block, axis=1)
+            if nu > 0:
+                if outside is None:
+                    outside = (flat < self.x0) | (flat > self.x1)
+                val = np.where(outside, 0.0, val)
+            out.append(val.reshape(x.shape))
         return out
 
 

@@ -304,9 +304,9 @@ class Iso3888Followable:
         """(y, heading, curvature) at ``x`` with one evaluation per derivative (the controller's
         lookup); element for element the same numbers as the three methods."""
         xs = _as_array(x)
-        dy = self.spline.eval(xs, 1)
-        curv: FloatArray = self.spline.eval(xs, 2) / (1.0 + dy * dy) ** 1.5
-        return self.spline.eval(xs, 0), np.arctan(dy), curv
+        y, dy, ddy = self.spline.eval_many(xs, (0, 1, 2))
+        curv: FloatArray = ddy / (1.0 + dy * dy) ** 1.5
+        return y, np.arctan(dy), curv
 
     def curvature_rate(self, x: FloatArray | float) -> FloatArray:
         """d curvature / dx = y''' / (1 + y'^2)^1.5 - 3 y' y''^2 / (1 + y'^2)^2.5, 1/m^2."""
