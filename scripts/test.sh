@@ -61,9 +61,12 @@ vcan_tier() {
     fi
     # pure-Python kernels in the VM: numba would compile them inside a software-emulated
     # guest (minutes per process; docs/benchmarks.md "Session 6"); the tier tests the bus
-    tier vcan python3 scripts/vm/run.py --timeout 3000 -- \
-        env HILBENCH_KERNELS=python .venv/bin/python -m pytest -q -p no:cacheprovider \
-        --timeout 900 --durations=30 -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
+    # (no plugin autoload in the guest: the tier needs pytest-timeout only, and each plugin
+    # costs seconds to import there; vcan1 for the backend check of separate channels)
+    tier vcan python3 scripts/vm/run.py --vcan vcan0,vcan1 --timeout 3000 -- \
+        env HILBENCH_KERNELS=python PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
+        -p timeout -q -p no:cacheprovider --timeout 900 --durations=30 \
+        -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 }
 # the guest reads this tree read-only over 9p: without .pyc files every Python process in it
 # would compile hilbench and the tests from source, ~12x slower than here

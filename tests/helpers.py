@@ -168,7 +168,10 @@ def assert_nothing_lost(
         if role in skip or role not in stats:
             continue
         sent = {k: int(v) for k, v in stats[role]["sent_by_name"].items()}
-        assert dict(counts.get(node, Counter())) == sent, role
+        logged = dict(counts.get(node, Counter()))
+        diff = {k: (sent.get(k, 0), logged.get(k, 0)) for k in set(sent) | set(logged)}
+        diff = {k: v for k, v in diff.items() if v[0] != v[1]}
+        assert logged == sent, f"{role}: (sent, in bus.log) per message: {diff}"
         compared += 1
     return compared
 

@@ -232,7 +232,10 @@ def test_ctrl_c_stops_everything_cleanly(
     m = _partial_metrics(out)
     assert "interrupted" in m["failure"]
     stats = _stats(out) if interface != "virtual" else m["bus"]["nodes"]
-    assert assert_nothing_lost(out, stats) == 3
+    try:
+        assert assert_nothing_lost(out, stats) == 3
+    except AssertionError as exc:  # say how the run ended too (seen once in CI, beside a VM)
+        raise AssertionError(f"{exc}; failure: {m['failure']!r}") from None
     fault_table.record(
         f"Ctrl-C ({interface})",
         "SIGINT to hilbench run, mid-run",
