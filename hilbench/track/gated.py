@@ -114,6 +114,10 @@ class UniformQuinticSpline:
     def rows(self, x: FloatArray, nu: int) -> FloatArray:
         """Dense (len(x), 6) weights of coef[i:i+6] giving d^nu y/dx^nu at x (inside)."""
         t, _ = self._locate(x)
+        return self._weights(t, nu)
+
+    def _weights(self, t: FloatArray, nu: int) -> FloatArray:
+        """:meth:`rows` at the offsets ``t`` within each point's knot interval."""
         out: FloatArray = _monomials(t, nu) @ _BSPLINE5 / self.h**nu
         return out
 
@@ -141,8 +145,7 @@ class UniformQuinticSpline:
         outside = None
         out: list[FloatArray] = []
         for nu in nus:
-            rows: FloatArray = _monomials(t, nu) @ _BSPLINE5 / self.h**nu
-            val = np.sum(rows * block, axis=1)
+            val = np.sum(self._weights(t, nu) * block, axis=1)
             if nu > 0:
                 if outside is None:
                     outside = (flat < self.x0) | (flat > self.x1)
