@@ -11,6 +11,10 @@ on the mapped input (``fmu = scale * value + offset``) and the FMU takes one ``f
 ``plant.dt_s`` per plant step, at communication points t0 + n dt (no accumulated rounding);
 the outputs are read once at the end.  A step that does not return fmi2OK, or an output that
 is not finite, raises :class:`~hilbench.plant.base.PlantError`: the run ends there, cleanly.
+The FMU's own words travel with it: the instance is created with logging on and, where the
+model description declares them, only the status categories (``logStatusWarning``,
+``logStatusDiscard``, ``logStatusError``, ``logStatusFatal``) enabled; the last few warning,
+error and fatal messages it logged are kept (:class:`FmuMessages`) and appended to the error.
 """
 
 from __future__ import annotations
@@ -39,6 +43,65 @@ FMU_EXTRA = "fmu"
 
 _START_CAUSALITIES = ("parameter", "input")
 
+#: FMI 2.0's recommended log categories for non-OK statuses (FMI 2.0.4 section 2.2.4).
+_STATUS_CATEGORIES = ("logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal")
+_FMI2_WARNING = 1  # fmi2Status: OK 0, Warning 1, Discard 2, Error 3, Fatal 4, Pending 5
+_KEEP_MESSAGES = 3
+_MESSAGE_CHARS = 240
+
+
+class FmuMessages:
+    """The FMU's logger callback: keeps its last few messages of status warning or worse.
+
+    Messages are decoded leniently, made one line and cut to a bounded length, so whatever an
+    FMU logs (binary junk, megabytes, a message per step) costs bounded memory and cannot
+    break the one-line error that quotes them.
+    """
+
+    def __init__(self) -> None:
+        from collections import deque
+
+        self._kept: deque[str] = deque(maxlen=_KEEP_MESSAGES)
+        self.callbacks: Any = None
+
+    def install(self) -> Any:
+        """fmpy callback functions whose logger is :meth:`log` (variadic args formatted by
+        fmpy's native proxy); kept on ``self`` so ctypes does not free them under the FMU."""
+        from ctypes import byref
+
+        from fmpy import fmi2
+        from fmpy.logging import addLoggerProxy
+
+        cb = fmi2.fmi2CallbackFunctions()
+        cb.logger = fmi2.fmi2CallbackLoggerTYPE(self.log)
+        cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        addLoggerProxy(byref(cb))
+        self.callbacks = cb
+        return cb
+
+    def log(self, _env: Any, _name: Any, status: int, _category: Any, message: Any) -> None:
+        try:
+            if status < _FMI2_WARNING:
+                return
+            raw = message if isinstance(message, bytes) else str(message).encode()
+            text = " ".join(raw[: 4 * _MESSAGE_CHARS].decode("utf-8", "replace").split())
+            if len(text) > _MESSAGE_CHARS:
+                text = text[: _MESSAGE_CHARS - 3] + "..."
+            if text:
+                self._kept.append(text)
+        except Exception:  # a logger callback must never raise into the FMU's C code
+            return
+
+    def take(self) -> str:
+        """The kept messages as one clause (``'; the FMU said: "..." | "..."'``), then
+        forgotten; empty when it said nothing."""
+        if not self._kept:
+            return ""
+        said = " | ".join(f'"{m}"' for m in self._kept)
+        self._kept.clear()
+        return f"; the FMU said: {said}"
+
 
 def _fmpy() -> Any:
     try:
@@ -60,6 +123,11 @@ def fmu_path(scn: Scenario, base_dir: Path | None) -> Path:
 def one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
+
+
+def _said_by(exc: BaseException) -> str:
+    """fmpy's one-line error without its full stop (the FMU's own words may follow)."""
+    return one_line(exc).rstrip(".")
 
 
 def _bad(path: Path, expected: str) -> ConfigError:
@@ -237,6 +305,7 @@ class FmuPlant(FixedStep):
         self._closed = False
         self._dir = _unpacked(fmpy, path)
         self._fmu: Any = None
+        self._messages = FmuMessages()
         try:
             fmu = FMU2Slave(
                 guid=md.guid,
@@ -244,8 +313,12 @@ class FmuPlant(FixedStep):
                 modelIdentifier=md.coSimulation.modelIdentifier,
                 instanceName="hilbench-plant",
             )
-            fmu.instantiate(loggingOn=False)
+            fmu.instantiate(loggingOn=True, callbacks=self._messages.install())
             self._fmu = fmu
+            declared = {c.name for c in getattr(md, "logCategories", [])}
+            wanted = [c for c in _STATUS_CATEGORIES if c in declared]
+            if wanted:  # only the status messages: a chatty FMU's debug log stays off
+                fmu.setDebugLogging(True, wanted)
             fmu.setupExperiment(startTime=self._t0)
             fmu.enterInitializationMode()
             for name, value in cfg.parameters.items():
@@ -259,7 +332,11 @@ class FmuPlant(FixedStep):
             self.close()
             if isinstance(exc, ConfigError):
                 raise
-            raise _bad(path, f"an FMU that instantiates and initialises, got: {exc}") from None
+            said = self._messages.take()
+            raise _bad(
+                path,
+                f"an FMU that instantiates and initialises, got: {_said_by(exc)}{said}",
+            ) from None
 
     def advance(self, target_delta: float, duration: float) -> VehicleState:
         steps = whole_steps(duration, self.dt, "FmuPlant")
@@ -278,7 +355,8 @@ class FmuPlant(FixedStep):
                 fmu.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
             except Exception as exc:  # fmpy raises FMICallException for a status != fmi2OK
                 raise PlantError(
-                    f"plant: FMU {self.path.name} failed at t={t:.6f} s: {exc}"
+                    f"plant: FMU {self.path.name} failed at t={t:.6f} s: {_said_by(exc)}"
+                    f"{self._messages.take()}"
                 ) from None
             self._steps += 1
         self._state = self._read()
@@ -289,7 +367,10 @@ class FmuPlant(FixedStep):
         try:
             raw = self._fmu.getReal(self._out_vrs)
         except Exception as exc:
-            raise PlantError(f"plant: FMU {self.path.name} failed at t={t:.6f} s: {exc}") from None
+            raise PlantError(
+                f"plant: FMU {self.path.name} failed at t={t:.6f} s: {_said_by(exc)}"
+                f"{self._messages.take()}"
+            ) from None
         got: dict[str, float] = {}
         for (quantity, var), value in zip(self._outs, raw, strict=True):
             v = (float(value) - var.offset) / var.scale

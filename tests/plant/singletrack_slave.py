@@ -3,15 +3,16 @@
 Built by ``pythonfmu`` inside the test suite (tests/plant/conftest.py), never imported by
 pytest itself.  Parameters: the start pose ``x0, y0, psi0, vx0``, the plant step ``dt`` (the
 communication step must equal it), and for the failure tests ``fail_at`` (a ``fmi2DoStep``
-from that time on fails: pythonfmu returns fmi2Discard for ``False``) and ``nan_at`` (``y``
-is NaN from then on); negative: never.  The failing step does not raise: pythonfmu 0.7.0
-turns an exception into fmi2Error, but the process then crashes in the garbage collector
-later (measured here), so a raising FMU could not be tested in-process.
+from that time on logs an error and fails: pythonfmu returns fmi2Discard for ``False``) and
+``nan_at`` (``y`` is NaN from then on); negative: never.  The failing step does not raise:
+pythonfmu 0.7.0 turns an exception into fmi2Error, but the process then crashes in the garbage
+collector later (measured here), so a raising FMU could not be tested in-process.
 """
 
 from typing import Any
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
 
 from hilbench.vehicle import VehicleParams, VehiclePlant
 
@@ -58,7 +59,9 @@ class SingleTrack(Fmi2Slave):  # type: ignore[misc]
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if 0.0 <= self.fail_at <= current_time:
-            return False  # the step fails (fmpy: status fmi2Discard)
+            # the step fails (fmpy: status fmi2Discard), saying why in the FMU's own log
+            self.log(f"wheel-speed sensor lost at t={current_time:.3f} s", Fmi2Status.error)
+            return False
         assert self._plant is not None
         self._plant.advance(self.delta_cmd, step_size)
         self._publish()

@@ -188,7 +188,12 @@ def test_missing_fmpy_names_the_extra(
 
 
 FAILURES = {
-    "crashing-step": ({"fail_at": 2.0}, "failed at t=2.000000 s: fmi2DoStep failed"),
+    # the FMU's own words travel with fmpy's status (tests/plant/singletrack_slave.py)
+    "crashing-step": (
+        {"fail_at": 2.0},
+        "failed at t=2.000000 s: fmi2DoStep failed with status 2 (discard); "
+        'the FMU said: "wheel-speed sensor lost at t=2.000 s"',
+    ),
     "nan-output": ({"nan_at": 2.0}, "output y (y) is nan at t=2.020000 s"),
 }
 
