@@ -60,6 +60,7 @@ from hilbench.bus.messages import (
 )
 from hilbench.core.build import max_steps
 from hilbench.errors import BusError
+from hilbench.live.plane import PlaneMap, PlaneView
 from hilbench.live.tail import TailReader
 from hilbench.scenario import Scenario
 from hilbench.track import make_track
@@ -147,6 +148,8 @@ class LiveSnapshot:
     lap: int | None = None
     """The lap the vehicle is on (1-based; 1 on an open path)."""
     laps: int = 1
+    plane: PlaneView | None = None
+    """The road and the driven path in the plane (:mod:`hilbench.live.plane`)."""
 
     @property
     def speed_kmh(self) -> float | None:
@@ -196,6 +199,7 @@ class LiveMonitor:
         self.expected_periods = max_steps(scenario, self.track)
         """Periods the plant will run (``duration_s``, or until the end of the track)."""
         self._tracker = PathTracker(self.track)
+        self._plane = PlaneMap(self.track)
         self.window_s = window_s
         self.sim_periods = max(1, round(sim_window_s / scenario.ts_s))
         self.recent = recent
@@ -227,6 +231,7 @@ class LiveMonitor:
         self._ey: float | None = None
         self._ey_max: float | None = None
         self._s: float | None = None
+        self._plane.clear()
         self._delays: deque[float] = deque(maxlen=self.recent)
         self._delay_max: float | None = None
         self._n_delays = 0
@@ -324,6 +329,7 @@ class LiveMonitor:
             self._k = k
             self._t, self._x, self._vx = st.t, st.x, st.vx
             foot = self._tracker.update(st.x, st.y)
+            self._plane.add(st.x, st.y)
             ey = -foot.offset
             if math.isfinite(foot.s):
                 self._s = foot.s - self.track.s_start
@@ -437,6 +443,7 @@ class LiveMonitor:
             path_length_m=self.track.s_end - self.track.s_start,
             lap=self._lap(),
             laps=self.track.laps if self.track.closed else 1,
+            plane=self._plane.view(),
         )
 
     def _lap(self) -> int | None:

@@ -118,6 +118,11 @@ def test_run_shows_every_field_live(
     assert re.search(r"solver time\s+last [\d.]+ ms\s+p99 [\d.]+ ms", panel)
     assert re.search(rf"frames\s+{metrics['bus']['frames']} total", panel)
     assert re.search(r"VEH_Stamp\s+\d+\s+50\s+100\b", panel)  # 50 per simulated second
+    # the plane view: its legend and the vehicle's marker, with Braille dots of the road
+    assert re.search(
+        r"plane view \(\d+ m across(, lateral x \d+)?; grey road, green driven\)", panel
+    )
+    assert panel.count("\u25cf") == 1 and any(0x2800 < ord(ch) <= 0x28FF for ch in panel)
     # the panel, then the metrics table and the run directory
     assert text.index("tracking error") > text.rindex("╭─ hilbench live")
     assert "run directory:" in text

@@ -287,3 +287,26 @@ def test_the_view_shows_the_progress_along_the_path(
     # a circuit of two laps, in its second
     laps = dataclasses.replace(snap, s_m=1500.0, path_length_m=2000.0, lap=2, laps=2)
     assert _progress(laps) == "s 1500.0 of 2000.0 m (75.0 %)  lap 2 of 2"
+
+
+def test_the_plane_view_draws_the_road_and_the_driven_path(
+    run: tuple[Path, Scenario, dict[str, object]],
+) -> None:
+    out, scn, _ = run
+    plane = LiveMonitor(out, scn).poll().plane
+    assert plane is not None
+    kinds = "".join(plane.styles)
+    assert kinds.count("v") == 1 and kinds.count("d") >= 10
+    # the vehicle stays near its road: at 200 km/h with delay it leaves it by tens of cm at
+    # the lane change, a cell at the flat road's lateral stretch; so within one cell of it
+    from hilbench.live.plane import PlaneMap
+    from hilbench.track import make_track
+    from hilbench.vehicle import VehicleParams
+
+    mu = VehicleParams.from_config(scn.vehicle).mu
+    road = PlaneMap(make_track(scn.track, speed_mps=scn.vx_mps, mu=mu)).view().styles
+    for r, row in enumerate(plane.styles):
+        for c, k in enumerate(row):
+            if k in "dv":
+                near = [road[q][c] for q in range(max(0, r - 1), min(len(road), r + 2))]
+                assert "r" in near, (r, c)
