@@ -35,7 +35,8 @@ WALL_KEYS = frozenset({"solver_ms", "run_wall_s", "wall_s", "kernels"})
 # Columns of vcu.csv that hold wall-clock measurements (solver time, lateness).
 WALL_COLUMNS = frozenset({"solve_ms", "late"})
 # Files of a run directory compared byte for byte (scenario.yaml holds the output path).
-SKIP_FILES = frozenset({"metrics.json", "scenario.yaml"})
+# rendezvous.json describes the handshake (absolute paths of this checkout), not the run
+SKIP_FILES = frozenset({"metrics.json", "scenario.yaml", "rendezvous.json"})
 
 
 def shipped() -> list[Path]:

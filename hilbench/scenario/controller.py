@@ -73,6 +73,15 @@ class HorizonConfig(Frozen):
     preview_min_s: Annotated[float, Field(gt=0, le=10)] = Field(
         default=0.8, description="Shortest preview Np Ts of the time scaling, s."
     )
+    nc_max_s: Annotated[float, Field(gt=0, le=10)] | None = Field(
+        default=0.2,
+        description=(
+            "Longest control horizon Nc Ts of the base scaling, s (null: Nc = Np / n alone). "
+            "Moves planned beyond ~0.2 s exploit the linearised model's error at speed: at "
+            "120 km/h, Np 1 s, Nc 0.24 s instead of 0.2 s took MPC from 3.7 to 21 cm under "
+            "Gaussian delay (docs/modelling.md). time and paper keep Nc = Np / n."
+        ),
+    )
     preview_max_s: Annotated[float, Field(gt=0, le=10)] = Field(
         default=1.6, description="Longest preview Np Ts of the time scaling, s."
     )
@@ -306,7 +315,8 @@ def adaptive_horizon(
     (:func:`horizon_bounds`).  ``scaling: base`` (the default): the preview is
     preview_base_s + (Eq. 8 - b1 - b2 - b3) x ts_ref_s seconds, i.e. Eq. 8's slopes in Vx',
     C' and tau' (periods of the fitted Ts) added to a base preview, in periods of ``ts``,
-    clipped to the same bounds.  Either way Nc = round(Np / n) in [1, Np].
+    clipped to the same bounds.  Either way Nc = round(Np / n) in [1, Np]; with ``base``
+    at most ``nc_max_s`` in periods too (the field's description says why).
     """
     raw = eq8_periods(cfg, vx=vx, curvature=curvature, tau_s=tau_s)
     if cfg.scaling == "base":  # the terms' preview time on top of the base preview
@@ -319,4 +329,6 @@ def adaptive_horizon(
         raw = lo if raw < 0 else hi
     np_ = min(max(round(raw), lo), hi)
     nc = max(1, min(np_, round(np_ / cfg.n)))
+    if cfg.scaling == "base" and cfg.nc_max_s is not None:
+        nc = max(1, min(nc, steps_of(cfg.nc_max_s, cfg.ts_ref_s if ts is None else ts)))
     return np_, nc

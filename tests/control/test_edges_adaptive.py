@@ -53,6 +53,34 @@ def test_base_preview_is_the_base_plus_eq8_terms(vx: float, tau: float, ts: floa
     lo, hi = round(0.8 / ts - 1e-9), round(1.6 / ts)
     assert abs(np_ * ts - want) <= ts / 2 + 1e-9 or np_ in (min(lo, 200), min(hi, 200))
     assert 1 <= nc <= np_
+    # Nc = Np / n, but never past nc_max_s (0.2 s) of planned moves
+    assert nc == min(round(np_ / cfg.n), max(1, round(0.2 / ts + 1e-9)))
+
+
+def test_the_control_horizon_cap_is_a_field_of_base_only() -> None:
+    kw = {"vx": 120 / 3.6, "curvature": 0.0, "tau_s": 0.06, "ts": 0.02}
+    np_, nc = adaptive_horizon(HorizonConfig(), **kw)
+    assert np_ > 44 and nc == 10  # Np / 4 would be 11 or more
+    assert adaptive_horizon(HorizonConfig(nc_max_s=None), **kw) == (np_, round(np_ / 4))
+    assert adaptive_horizon(HorizonConfig(nc_max_s=0.1), **kw) == (np_, 5)
+    # time and paper keep their own rule, to the bit
+    for scaling in ("time", "paper"):
+        cfg = HorizonConfig(scaling=scaling, preview_min_s=1.2)
+        got = adaptive_horizon(cfg, **kw)
+        assert got[1] == max(1, min(got[0], round(got[0] / 4)))
+
+
+@pytest.mark.slow
+def test_um_ampc_beats_mpc_at_the_papers_point_with_the_default_horizons(
+    tmp_path: Path,
+) -> None:
+    """The regression the cap mends: with Nc = Np / 4 alone, UM-AMPC's longer default preview
+    (45-58 periods at 120 km/h under Gaussian peak 3 Ts) planned 11-14 moves, and it tracked
+    13.8 cm against MPC's 21 cm; with Nc at most 0.2 s it tracks about 1 cm."""
+    mpc, _ = _run("mpc", 120.0, 0.02, tmp_path)
+    um, nps = _run("um-ampc", 120.0, 0.02, tmp_path)
+    assert max(nps) > 44
+    assert um < 0.2 * mpc and um < 0.03, (um, mpc)
 
 
 @settings(max_examples=100, deadline=None)
