@@ -12,8 +12,8 @@ through ``hilbench.nodes.run_bench`` once that exists. :func:`run_function` pick
 
 from __future__ import annotations
 
+import contextlib
 import csv
-import math
 import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -22,6 +22,7 @@ from pathlib import Path
 from hilbench.control.plugin import PluginExitError
 from hilbench.delay import make_sampler
 from hilbench.errors import ConfigError
+from hilbench.metrics.horizon import horizon_summary
 from hilbench.plant import PlantError
 from hilbench.scenario import Scenario, load_scenario
 
@@ -114,16 +115,14 @@ def horizon_stats(trace_csv: Path) -> dict[str, float]:
                 nps.append(float(row["np"]))
             if row.get("nc"):
                 ncs.append(float(row["nc"]))
-    if not nps:
-        return {"np_mean": math.nan, "np_max": math.nan, "nc_mean": math.nan}
-    return {
-        "np_mean": sum(nps) / len(nps),
-        "np_max": max(nps),
-        "nc_mean": sum(ncs) / len(ncs) if ncs else math.nan,
-    }
+    return horizon_summary(nps, ncs)
 
 
-Runner = Callable[[Scenario, Path, Path | None, bool], tuple[Mapping[str, object], int]]
+Runner = Callable[
+    [Scenario, Path, Path | None, bool, bool], tuple[Mapping[str, object], int, dict[str, float]]
+]
+"""(scenario, base dir, run directory or None, include timing, want horizon) -> (metrics,
+steps, horizon stats: empty unless wanted)."""
 
 
 def _run_with(task: RunTask, runner: Runner) -> RunRecord:
@@ -141,31 +140,27 @@ def _run_with(task: RunTask, runner: Runner) -> RunRecord:
             Path(task.out_dir).rename(failed)
             raise
         scn = load_task_scenario(task)
-        runner(scn, Path(task.scenario_path).parent, failed, task.include_timing)
+        runner(scn, Path(task.scenario_path).parent, failed, task.include_timing, False)
         raise
 
 
 def _run_once(task: RunTask, runner: Runner) -> RunRecord:
     scn = load_task_scenario(task)
     base = Path(task.scenario_path).parent
-    if task.out_dir is not None or not task.want_horizon:
-        out = None if task.out_dir is None else Path(task.out_dir)
-        metrics, steps = runner(scn, base, out, task.include_timing)
-        hz = horizon_stats(out / "trace.csv") if (out is not None and task.want_horizon) else {}
-        return RunRecord(task.index, dict(metrics), steps, task.out_dir, hz)
-    with tempfile.TemporaryDirectory(prefix="hilbench-run-") as tmp:
-        metrics, steps = runner(scn, base, Path(tmp), task.include_timing)
-        hz = horizon_stats(Path(tmp) / "trace.csv")
-    return RunRecord(task.index, dict(metrics), steps, None, hz)
+    out = None if task.out_dir is None else Path(task.out_dir)
+    metrics, steps, hz = runner(scn, base, out, task.include_timing, task.want_horizon)
+    return RunRecord(task.index, dict(metrics), steps, task.out_dir, hz)
 
 
 def _sim(
-    scn: Scenario, base: Path, out: Path | None, timing: bool
-) -> tuple[Mapping[str, object], int]:
+    scn: Scenario, base: Path, out: Path | None, timing: bool, want_horizon: bool
+) -> tuple[Mapping[str, object], int, dict[str, float]]:
+    """The in-process run; its horizon stats come from memory (no trace is written for a
+    task without a run directory: a tune evaluation writes nothing)."""
     from hilbench.sim.runner import simulate
 
     res = simulate(scn, base_dir=base, out_dir=out, include_timing=timing)
-    return res.metrics, res.steps
+    return res.metrics, res.steps, (dict(res.horizon) if want_horizon else {})
 
 
 def run_sim_task(task: RunTask) -> RunRecord:
@@ -195,18 +190,18 @@ def run_bench_task(task: RunTask) -> RunRecord:
     iface = task.bus or "auto"
 
     def bench(
-        scn: Scenario, base: Path, out: Path | None, timing: bool
-    ) -> tuple[Mapping[str, object], int]:
-        if out is None:
-            with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp:
-                res = run_bench(
-                    scn, out_dir=Path(tmp), base_dir=base, interface=iface, include_timing=timing
+        scn: Scenario, base: Path, out: Path | None, timing: bool, want_horizon: bool
+    ) -> tuple[Mapping[str, object], int, dict[str, float]]:
+        with contextlib.ExitStack() as stack:
+            if out is None:
+                out = Path(
+                    stack.enter_context(tempfile.TemporaryDirectory(prefix="hilbench-bench-"))
                 )
-        else:
             res = run_bench(scn, out_dir=out, base_dir=base, interface=iface, include_timing=timing)
+            hz = horizon_stats(out / "trace.csv") if want_horizon else {}
         metrics: Mapping[str, object] = res.metrics
         samples = metrics.get("samples")
-        return metrics, samples if isinstance(samples, int) else 0
+        return metrics, samples if isinstance(samples, int) else 0, hz
 
     return _run_with(task, bench)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import closing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from hilbench.bus.e2e import COUNTER_MODULO
@@ -30,6 +30,7 @@ from hilbench.core.record import ControllerInfo, RunRecorder, StepRecord, faults
 from hilbench.core.timed import TimedBench, build_network
 from hilbench.core.watchdog import StepWatchdog
 from hilbench.metrics import build_run_metrics, write_metrics_json
+from hilbench.metrics.horizon import horizon_summary
 from hilbench.network.plan import check_network
 from hilbench.network.types import RestbusSource
 from hilbench.plant import PlantError
@@ -48,6 +49,10 @@ class SimResult:
     metrics: dict[str, object]
     steps: int
     out_dir: Path | None
+    horizon: dict[str, float] = field(default_factory=dict)
+    """``np_mean``, ``np_max``, ``nc_mean`` over the run's periods, kept in memory: the same
+    numbers :func:`hilbench.experiments.tasks.horizon_stats` reads from trace.csv, without
+    writing one (what tune's ``--time np`` needs of a run)."""
 
 
 def simulate(
@@ -110,6 +115,8 @@ def simulate(
         ) as rec,
     ):
         progress_on_path = RunProgress(track)
+        nps: list[float] = []
+        ncs: list[float] = []
         for k in range(n_max):
             state = sbw.state
             if progress_on_path.reached(state.x, state.y):
@@ -167,6 +174,10 @@ def simulate(
                     ),
                 )
             )
+            if out.np is not None:
+                nps.append(float(out.np))
+            if out.nc is not None:
+                ncs.append(float(out.nc))
             if progress is not None:
                 progress(k + 1, n_max)
         accumulated = rec.result(controller=controller_label(scn), seed=scn.seed)
@@ -193,7 +204,9 @@ def simulate(
         write_metrics_json(out_dir / "metrics.json", result)
     if failure is not None:
         raise failure
-    return SimResult(metrics=result, steps=steps, out_dir=out_dir)
+    return SimResult(
+        metrics=result, steps=steps, out_dir=out_dir, horizon=horizon_summary(nps, ncs)
+    )
 
 
 def write_unstarted(
