@@ -59,20 +59,22 @@ vcan_tier() {
         tier vcan .venv/bin/pytest -q -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
         return $?
     fi
-    # pure-Python kernels in the VM for CI: the compiled kernels from the host-filled cache
-    # (NUMBA_CPU_NAME=generic, scripts/warm_kernels.py; docs/vcan-vm.md, "Compiled kernels")
-    # ran the README's vcan0 command once in the guest (492 s) but are not yet shown 5 of 5
-    # with busy loops beside it, so CI does not depend on them; no plugin autoload in the
-    # guest: the tier needs pytest-timeout only, and each plugin costs seconds to import
+    # the kernels the install has (compiled: the dev install has numba), loaded in the guest
+    # from the cache the host filled just before (the "kernels cache" step: a generic-CPU
+    # cache, hilbench/kernels.py; docs/vcan-vm.md, "Compiled kernels"); no plugin autoload in
+    # the guest: the tier needs pytest-timeout only, and each plugin costs seconds to import
     # there; vcan1 for the backend check of separate channels
     tier vcan python3 scripts/vm/run.py --vcan vcan0,vcan1 --timeout 3000 -- \
-        env HILBENCH_KERNELS=python PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
+        env PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
         -p timeout -q -p no:cacheprovider --timeout 900 --durations=30 \
         -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 }
-# the guest reads this tree read-only over 9p: without .pyc files every Python process in it
+# the guest reads this tree over 9p (slowly): without .pyc files every Python process in it
 # would compile hilbench and the tests from source, ~12x slower than here
 step "bytecode" .venv/bin/python -m compileall -q -j 0 hilbench tests scripts examples
+# numba's cache of every kernel the nodes run, filled here once: the guest loads it instead of
+# compiling in each node process under emulation (scripts/warm_kernels.py)
+step "kernels cache" .venv/bin/python scripts/warm_kernels.py
 if [ -e /sys/class/net/vcan0 ] || [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
     echo "== vcan tier: started in the background (printed when it ends)"
     t_vcan=$SECONDS

@@ -1,13 +1,12 @@
 #!/usr/bin/env python3
 """Fill numba's cache with every compiled kernel the bench's built-in nodes run.
 
-scripts/test.sh runs this on the host before the VM tier, with ``NUMBA_CPU_NAME=generic``
-both here and in the guest: numba keys a cache entry by the CPU it compiled for, and the
-software-emulated guest's CPU is not the host's, so without a shared CPU name every node
-process of the guest compiled the kernels again (minutes of CPU under emulation; three nodes
-at once), in a tree whose cache it could then not reuse on the next boot.  With it the guest
-loads what the host compiled (the repository is the guest's read-write tree, the cache is
-next to the modules: ``__pycache__/*.nbi``).  docs/vcan-vm.md, "Compiled kernels".
+scripts/test.sh runs this on the host before the VM tier.  The kernels are compiled for a
+generic CPU (hilbench/kernels.py sets ``NUMBA_CPU_NAME=generic`` unless the environment sets
+it), so the software-emulated guest, whose CPU is not the host's, loads what the host compiled
+(the repository is the guest's read-write tree, the cache is next to the modules:
+``__pycache__/*.nbi``) instead of compiling the kernels in each node process, three at once,
+minutes of CPU under emulation.  docs/vcan-vm.md, "Compiled kernels".
 
 Prints one line: the kernels' state and how long the warm-up took.  A pure-Python install
 (no numba, or ``HILBENCH_KERNELS=python``) has nothing to warm and says so.
@@ -42,7 +41,7 @@ def main() -> int:
         warm_up_vcu(scn)
     scn = load_scenario(paper)
     warm_up_sbw(scn, build_codec(scn, base_dir=paper.parent), base_dir=paper.parent)
-    cpu = os.environ.get("NUMBA_CPU_NAME", "host")
+    cpu = os.environ.get("NUMBA_CPU_NAME", "host")  # kernels set it before numba imports
     print(
         f"warm_kernels: {kernels.kind()} (NUMBA_CPU_NAME {cpu}) cached in "
         f"{time.monotonic() - t0:.1f} s"

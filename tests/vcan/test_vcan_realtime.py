@@ -1,5 +1,7 @@
 """Realtime on real vcan0 in the VM (~12x slower than the host): ``clock.dilation: auto``
-picks a dilation that leaves the bench no overrun, and every miss is attributed, per node.
+picks a dilation that leaves the bench no overrun, every miss is attributed, per node, and
+the start (warm-up before START, issue 30) costs no SBW safe reaction, no counter or CRC
+reject and no state hold: the guest-sized dilation is what a fixed dilation 2 lacked there.
 (A fixed dilation runs on vcan0 in tests/vcan/test_vcan_fuzz.py and test_vcan_external_vcu.py.)"""
 
 from __future__ import annotations
@@ -38,6 +40,13 @@ def test_auto_dilation_completes_with_zero_bench_overruns(tmp_path: Path) -> Non
     assert resolved["clock"]["dilation"] == chosen == rt["dilation"]
     assert rt["probe"]["ok"] is True, rt["probe"]
     assert rt["bench_overruns"] == 0, rt
+    faults: dict[str, Any] = m["faults"]  # type: ignore[assignment]
+    start = {k: faults[k] for k in ("safe_reactions", "rejected_counter", "rejected_crc")}
+    assert start == {"safe_reactions": 0, "rejected_counter": 0, "rejected_crc": 0}, (
+        start,
+        rt["verdict"],
+    )
+    assert faults["state_holds"] in (0, None), (faults, rt["verdict"])
     assert rt["misses"] == m["deadline_misses"]
     misses = m["deadline_misses"]
     assert isinstance(misses, int) and misses >= 0
