@@ -27,7 +27,7 @@ from hilbench.limits import PERIODS
 from hilbench.plant import Pose, make_plant
 from hilbench.scenario import Scenario
 from hilbench.scenario.files import resolve_dbc
-from hilbench.track import make_track
+from hilbench.track import make_track, shared_track
 from hilbench.track.path import Path as TrackPath
 from hilbench.vehicle import VehicleParams
 
@@ -74,7 +74,9 @@ def controller_label(scn: Scenario) -> str:
 def build_vcu(scn: Scenario) -> VcuCore:
     """The VCU core: the scenario's controller on the scenario's track."""
     params = VehicleParams.from_config(scn.vehicle)
-    track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
+    # a plugin gets a track of its own; the built-in controllers share the run's (read only)
+    build_track = make_track if scn.controller.kind == "plugin" else shared_track
+    track = build_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
     controller = build_controller(
         scn.controller,
         track=track,
@@ -97,7 +99,7 @@ def warm_up_vcu(scn: Scenario) -> None:
     from hilbench.vehicle.state import VehicleState
 
     core = build_vcu(scn)
-    track = make_track(scn.track, speed_mps=scn.vx_mps, mu=scn.vehicle.mu)
+    track = shared_track(scn.track, speed_mps=scn.vx_mps, mu=scn.vehicle.mu)
     x0, y0, psi0, _ = (float(v[()]) for v in track.evaluate(track.s_start))
     state = VehicleState(
         t=0.0,
@@ -215,7 +217,7 @@ def build_sbw(
     caller owns it (``core.plant.close()`` when done: an FMU holds an instance and files).
     """
     params = VehicleParams.from_config(scn.vehicle)
-    track = make_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
+    track = shared_track(scn.track, speed_mps=scn.vx_mps, mu=params.mu)
     sampler = make_sampler(scn.delay, ts=scn.ts_s, base_dir=base_dir)
     x0, y0, psi0, _ = (float(v[()]) for v in track.evaluate(track.s_start))
     pose = Pose(x=x0, y=y0, psi=psi0, vx=scn.vx_mps)

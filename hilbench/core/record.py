@@ -113,52 +113,15 @@ class RunRecorder:
         info = rec.controller
         if info is not None:
             m.add_solver(info.solve_s if self.include_timing else None, info.failed)
-        row: dict[str, float | int | bool | None] = {
-            "k": rec.k,
-            "t": st.t,
-            "x": st.x,
-            "y": st.y,
-            "psi": st.psi,
-            "vx": st.vx,
-            "vy": st.vy,
-            "r": st.r,
-            "delta": st.delta,
-            "delta_rate": st.delta_rate,
-            "ay": st.ay,
-            "alpha_f": st.alpha_f,
-            "alpha_r": st.alpha_r,
-            "y_ref": fr.y,
-            "e_y": -fr.offset,
-            "s": fr.s,
-            "x_ref": fr.x,
-            "drawn_delay": rec.drawn_delay,
-        }
-        if rec.cmd is not None:
-            row.update(cmd=rec.cmd.value, cmd_seq=rec.cmd.seq)
-        if info is not None:
-            row.update(
-                np=info.np,
-                nc=info.nc,
-                delay_bound=info.delay_bound,
-                tau_est=info.tau_est,
-                failed=info.failed,
-            )
         overwritten = 0
-        for i, lat in enumerate(rec.latches):
+        for lat in rec.latches:
             overwritten += lat.overwritten
             rep = lat.report
             if lat.fresh and rep.sent_s is not None:
                 m.add_effective_delay(rep.latched_s - rep.sent_s)
-            if i == 0:
-                row.update(
-                    applied_seq=rep.seq,
-                    applied_value=lat.applied_value,
-                    applied_sent=rep.sent_s,
-                    applied_arrived=rep.arrived_s,
-                )
         m.add_overwritten(overwritten)
-        row["overwritten"] = overwritten
-        self._trace.row(row)
+        if self._trace.enabled:  # the row is built only for a trace (a tune evaluation: none)
+            self._trace.row(_trace_row(rec, fr, info, overwritten))
         self.steps += 1
 
     def result(self, *, controller: str, seed: int) -> dict[str, object]:
@@ -176,3 +139,51 @@ class RunRecorder:
         self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None
     ) -> None:
         self.close()
+
+
+def _trace_row(
+    rec: StepRecord, fr: Frenet, info: ControllerInfo | None, overwritten: int
+) -> dict[str, float | int | bool | None]:
+    """One trace.csv row of ``rec`` (columns: hilbench.core.trace.TRACE_COLUMNS)."""
+    st = rec.state
+    row: dict[str, float | int | bool | None] = {
+        "k": rec.k,
+        "t": st.t,
+        "x": st.x,
+        "y": st.y,
+        "psi": st.psi,
+        "vx": st.vx,
+        "vy": st.vy,
+        "r": st.r,
+        "delta": st.delta,
+        "delta_rate": st.delta_rate,
+        "ay": st.ay,
+        "alpha_f": st.alpha_f,
+        "alpha_r": st.alpha_r,
+        "y_ref": fr.y,
+        "e_y": -fr.offset,
+        "s": fr.s,
+        "x_ref": fr.x,
+        "drawn_delay": rec.drawn_delay,
+    }
+    if rec.cmd is not None:
+        row.update(cmd=rec.cmd.value, cmd_seq=rec.cmd.seq)
+    if info is not None:
+        row.update(
+            np=info.np,
+            nc=info.nc,
+            delay_bound=info.delay_bound,
+            tau_est=info.tau_est,
+            failed=info.failed,
+        )
+    if rec.latches:
+        lat = rec.latches[0]
+        rep = lat.report
+        row.update(
+            applied_seq=rep.seq,
+            applied_value=lat.applied_value,
+            applied_sent=rep.sent_s,
+            applied_arrived=rep.arrived_s,
+        )
+    row["overwritten"] = overwritten
+    return row

@@ -67,6 +67,11 @@ class TraceWriter:
             self._fh = path.open("w", encoding="utf-8", newline="\n")
             self._fh.write(",".join(TRACE_COLUMNS) + "\n")
 
+    @property
+    def enabled(self) -> bool:
+        """True while the file is open (a writer without a path writes nothing)."""
+        return self._fh is not None
+
     def row(self, values: dict[str, float | int | bool | None]) -> None:
         if self._fh is not None:
             self._fh.write(",".join(format_value(values.get(c)) for c in TRACE_COLUMNS) + "\n")

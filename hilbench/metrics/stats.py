@@ -36,10 +36,24 @@ class RunningStats:
         if not math.isfinite(x):
             raise ConfigError(f"RunningStats.add expects a finite number, got {x}")
         self._count += 1
-        self._abs.add(abs(x))
-        self._signed.add(x)
-        self._sq.add(x * x)
-        self._peak = max(self._peak, abs(x))
+        a = abs(x)
+        # CompensatedSum.add of |x|, x and x^2, written out (the same operations in the same
+        # order: the same bits; a run adds ~10 samples a period, and the calls were a third
+        # of this method's time)
+        acc = self._abs
+        s, t = acc._sum, acc._sum + a
+        acc._comp += (s - t) + a if abs(s) >= a else (a - t) + s
+        acc._sum = t
+        acc = self._signed
+        s, t = acc._sum, acc._sum + x
+        acc._comp += (s - t) + x if abs(s) >= a else (x - t) + s
+        acc._sum = t
+        q = x * x
+        acc = self._sq
+        s, t = acc._sum, acc._sum + q
+        acc._comp += (s - t) + q if abs(s) >= q else (q - t) + s
+        acc._sum = t
+        self._peak = max(self._peak, a)
 
     def merge(self, other: RunningStats) -> None:
         """Combine with the statistics of another stream."""

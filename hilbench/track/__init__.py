@@ -11,7 +11,13 @@ from hilbench.track.iso3888 import (
 )
 from hilbench.track.path import Curve, Path, PathSection, path_from_evaluator
 from hilbench.track.projection import Frenet, PathTracker, wrap_angle
-from hilbench.track.registry import TrackFactory, make_track, register_track, track_kinds
+from hilbench.track.registry import (
+    TrackFactory,
+    make_track,
+    register_track,
+    shared_track,
+    track_kinds,
+)
 from hilbench.track.tanh import TanhDoubleLaneChange
 
 __all__ = [
@@ -38,6 +44,7 @@ __all__ = [
     "make_track",
     "path_from_evaluator",
     "register_track",
+    "shared_track",
     "track_kinds",
     "wrap_angle",
 ]

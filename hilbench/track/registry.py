@@ -5,6 +5,7 @@ Every kind is a :class:`~hilbench.track.path.Path` in arc length; the y(x) kinds
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 
 from hilbench.errors import ConfigError
@@ -18,7 +19,7 @@ from hilbench.track.stretched import StretchedLaneChange
 from hilbench.track.tanh import TanhDoubleLaneChange
 from hilbench.track.waypoints import WaypointPath
 
-__all__ = ["TrackFactory", "make_track", "register_track", "track_kinds"]
+__all__ = ["TrackFactory", "make_track", "register_track", "shared_track", "track_kinds"]
 
 TrackFactory = Callable[[TrackConfig, float, float], Path | Track]
 """(config, speed in m/s, road friction mu) -> path (a y(x) track is adapted to one)."""
@@ -94,6 +95,7 @@ _REGISTRY: dict[str, TrackFactory] = {
 def register_track(kind: str, factory: TrackFactory) -> None:
     """Add (or replace) the factory for ``kind``."""
     _REGISTRY[kind] = factory
+    _SHARED.clear()
 
 
 def track_kinds() -> tuple[str, ...]:
@@ -114,4 +116,35 @@ def make_track(cfg: TrackConfig, *, speed_mps: float, mu: float) -> Path:
     path = as_path(factory(cfg, speed_mps, mu))
     if cfg.laps != 1 and not path.closed:
         raise ConfigError(f"track.laps: expected 1 for the open path {cfg.kind!r}, got {cfg.laps}")
+    return path
+
+
+_SHARED: dict[tuple[str, float, float, tuple[int, int] | None], Path] = {}
+_SHARED_MAX = 8
+
+
+def _file_stamp(cfg: TrackConfig) -> tuple[int, int] | None:
+    """(size, mtime ns) of the road file a kind reads at build time (None: none, or gone)."""
+    if cfg.file is None:
+        return None
+    try:
+        st = os.stat(cfg.file)
+    except OSError:
+        return None
+    return st.st_size, st.st_mtime_ns
+
+
+def shared_track(cfg: TrackConfig, *, speed_mps: float, mu: float) -> Path:
+    """:func:`make_track`, built once per process for the same configuration, speed, friction
+    (and road file contents): the built-in cores of a run and the runs of a sweep worker share
+    it.  A :class:`Path` is never changed after it is built (its tables are read only), so
+    sharing it cannot change a run; a plugin controller gets a track of its own
+    (``make_track``), whatever it does with it.  At most 8 kept, the oldest dropped."""
+    key = (cfg.model_dump_json(), float(speed_mps), float(mu), _file_stamp(cfg))
+    path = _SHARED.get(key)
+    if path is None:
+        path = make_track(cfg, speed_mps=speed_mps, mu=mu)
+        if len(_SHARED) >= _SHARED_MAX:
+            _SHARED.pop(next(iter(_SHARED)))
+        _SHARED[key] = path
     return path

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from hilbench.errors import ConfigError
@@ -63,3 +65,63 @@ def test_register_track() -> None:
         from hilbench.track import registry
 
         registry._REGISTRY.pop("test-straight")
+
+
+def test_shared_track_is_built_once_per_configuration(tmp_path: object) -> None:
+    from hilbench.track import shared_track
+
+    cfg = TrackConfig(lead_in_m=150.0, run_out_m=30.0, vehicle_width_m=1.6)
+    a = shared_track(cfg, speed_mps=20.0, mu=0.85)
+    assert shared_track(cfg, speed_mps=20.0, mu=0.85) is a
+    # another speed, friction or configuration: another path (followable depends on both)
+    fol = cfg.model_copy(update={"kind": "iso3888-followable"})
+    f1 = shared_track(fol, speed_mps=15.0, mu=0.85)
+    assert shared_track(fol, speed_mps=25.0, mu=0.85) is not f1
+    assert shared_track(fol, speed_mps=15.0, mu=0.5) is not f1
+    assert (
+        shared_track(cfg.model_copy(update={"lead_in_m": 100.0}), speed_mps=20.0, mu=0.85) is not a
+    )
+    # the same numbers as a fresh build
+    fresh = make_track(cfg, speed_mps=20.0, mu=0.85)
+    assert fresh is not a and (fresh.s_start, fresh.s_end) == (a.s_start, a.s_end)
+
+
+def test_a_replaced_factory_is_not_served_from_the_cache() -> None:
+    from hilbench.track import shared_track
+    from hilbench.track.registry import _REGISTRY
+
+    cfg = TrackConfig(kind="tanh")
+    before = shared_track(cfg, speed_mps=20.0, mu=0.85)
+    original = _REGISTRY["tanh"]
+    try:
+        register_track("tanh", lambda c, v, mu: TanhDoubleLaneChange(run_out=90.0))
+        assert shared_track(cfg, speed_mps=20.0, mu=0.85) is not before
+    finally:
+        register_track("tanh", original)
+
+
+def test_built_in_cores_share_the_track_a_plugin_gets_its_own(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A plugin may do anything with its track; the built-in cores share theirs."""
+    from hilbench.core import build
+    from hilbench.scenario import load_scenario
+    from tests.helpers import PAPER
+    from tests.plugins.conftest import write_scenario
+
+    scn = load_scenario(PAPER)
+    sbw_track = build.build_sbw(scn)[1]
+    assert build.build_vcu(scn).controller.frame.path is sbw_track  # type: ignore[attr-defined]
+    plug = load_scenario(write_scenario(tmp_path))
+    shared: list[str] = []
+    real = build.shared_track
+
+    def spy(cfg: TrackConfig, *, speed_mps: float, mu: float) -> object:
+        shared.append(cfg.kind)
+        return real(cfg, speed_mps=speed_mps, mu=mu)
+
+    monkeypatch.setattr(build, "shared_track", spy)
+    build.build_vcu(plug)
+    assert shared == []  # the plugin's VCU built its own
+    build.build_sbw(plug)
+    assert shared == [plug.track.kind]
