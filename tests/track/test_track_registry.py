@@ -114,7 +114,7 @@ def test_built_in_cores_share_the_track_a_plugin_gets_its_own(
     assert build.build_vcu(scn).controller.frame.path is sbw_track  # type: ignore[attr-defined]
     plug = load_scenario(write_scenario(tmp_path))
     shared: list[str] = []
-    real = build.shared_track
+    real = build.shared_track  # type: ignore[attr-defined]
 
     def spy(cfg: TrackConfig, *, speed_mps: float, mu: float) -> object:
         shared.append(cfg.kind)
