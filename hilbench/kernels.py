@@ -16,10 +16,26 @@ rounding (relative 1e-12; tests/control/test_step_kernel.py) and a run's command
 CAN frame's resolution; byte-identical logs hold for one installation (same kernels), which
 ``metrics.json`` records as ``kernels``.  Compiled code is cached next to the modules
 (numba ``cache=True``), so only the first process of an installation pays the compile time.
+numba itself is imported at the first kernel call, not when the kernels are defined: the
+gateway and recorder nodes, the launcher and the CLI commands that run no controller never
+import it (an import of ~1.7 s of CPU here, ~20 s in the emulated VM guest, docs/vcan-vm.md).
+
+The cache is compiled for a **generic CPU** of the architecture (``NUMBA_CPU_NAME=generic``,
+set before numba is imported unless the environment already sets it): numba keys a cached
+kernel by the CPU it was compiled for, so a cache compiled for the host's own CPU is useless
+to every other CPU that sees the same tree (a VM guest over 9p, whose emulated CPU is not the
+host's; a container; a venv copied to another machine), and each node process there compiled
+the kernels again, minutes of CPU under emulation.  Generic code costs little here: the
+kernels are short loops over small arrays (docs/benchmarks.md, "Kernels for a generic CPU").
 """
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
+import importlib.util
+import os
+import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -33,31 +49,63 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 _choice = settings().kernels  # a bad value: the one ConfigError line naming HILBENCH_KERNELS
 
-_numba: Any = None
+_loaded: dict[str, Any] = {}
+"""``{"numba": the module}`` once the first kernel call imported it."""
+#: numba is importable here (found without importing it; decided once per process)
+_available = False
 if _choice != "python":
-    try:
-        import numba as _numba
-    except ImportError as exc:
-        if _choice == "numba":
-            raise ConfigError(
-                f"{ENV}=numba but numba is not installed (pip install 'hilbench[fast]')"
-            ) from exc
-        _numba = None
+    _available = importlib.util.find_spec("numba") is not None
+    if not _available and _choice == "numba":
+        raise ConfigError(f"{ENV}=numba but numba is not installed (pip install 'hilbench[fast]')")
+
+#: every kernel defined so far: (module name, function name, the Python function)
+_KERNELS: list[tuple[str, str, Callable[..., Any]]] = []
+
+
+def _activate() -> Any:
+    """Import numba (once) and put a compiled dispatcher in place of every kernel defined so
+    far, in its module's namespace, so a kernel that calls another finds the compiled one
+    (numba resolves globals when it compiles).  Called by the first kernel call."""
+    if "numba" not in _loaded:
+        # one cache for every CPU of the architecture (module docstring); read at import
+        os.environ.setdefault("NUMBA_CPU_NAME", "generic")
+        import numba
+
+        _loaded["numba"] = numba
+        for module, name, fn in _KERNELS:
+            setattr(sys.modules[module], name, numba.njit(cache=True)(fn))
+    return _loaded["numba"]
 
 
 def enabled() -> bool:
-    """True when the compiled kernels run in this process."""
-    return _numba is not None
+    """True when the compiled kernels run in this process (numba is imported at the first
+    kernel call, not here: a process that never runs one never pays its import)."""
+    return _available
 
 
 def kind() -> str:
     """``numba <version>`` or ``python``: what ran (recorded in metrics.json)."""
-    return f"numba {_numba.__version__}" if _numba is not None else "python"
+    return f"numba {importlib.metadata.version('numba')}" if _available else "python"
 
 
 def njit(fn: F) -> F:
     """``numba.njit(cache=True)`` when the kernels are enabled; the function itself otherwise
-    (then it is plain Python, slower but the same arithmetic)."""
-    if _numba is None:
+    (then it is plain Python, slower but the same arithmetic).
+
+    The compiled form is made at the first call of any kernel (:func:`_activate`): until then
+    the module holds a forwarding function, afterwards the dispatcher itself, so callers
+    that look the kernel up in its module (``step_kernel.build_qp_into``) call numba
+    directly; a reference taken earlier (``from m import k``) forwards, at ~0.3 us a call."""
+    if not _available:
         return fn
-    return _numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+    if "numba" in _loaded:  # numba is loaded already: compile lazily as numba does
+        return _loaded["numba"].njit(cache=True)(fn)  # type: ignore[no-any-return]
+    _KERNELS.append((fn.__module__, fn.__name__, fn))
+    module, name = fn.__module__, fn.__name__
+
+    @functools.wraps(fn)
+    def first_call(*args: Any) -> Any:
+        _activate()
+        return getattr(sys.modules[module], name)(*args)
+
+    return first_call  # type: ignore[return-value]
