@@ -20,13 +20,11 @@ numba itself is imported at the first kernel call, not when the kernels are defi
 gateway and recorder nodes, the launcher and the CLI commands that run no controller never
 import it (an import of ~1.7 s of CPU here, ~20 s in the emulated VM guest, docs/vcan-vm.md).
 
-The cache is compiled for a **generic CPU** of the architecture (``NUMBA_CPU_NAME=generic``,
-set before numba is imported unless the environment already sets it): numba keys a cached
-kernel by the CPU it was compiled for, so a cache compiled for the host's own CPU is useless
-to every other CPU that sees the same tree (a VM guest over 9p, whose emulated CPU is not the
-host's; a container; a venv copied to another machine), and each node process there compiled
-the kernels again, minutes of CPU under emulation.  Generic code costs little here: the
-kernels are short loops over small arrays (docs/benchmarks.md, "Kernels for a generic CPU").
+The cache is keyed by the CPU it was compiled for (numba's own rule): a tree that several
+CPUs share (a VM guest over 9p, as the VM tier runs, a container built elsewhere) compiles
+again on each unless both sides set ``NUMBA_CPU_NAME=generic`` (numba's variable; the VM
+tier does, docs/vcan-vm.md "Compiled kernels"); generic code measured 16 % slower here
+(``scripts/bench_generic_cpu.py``), so it is not the default.
 """
 
 from __future__ import annotations
@@ -34,7 +32,6 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import importlib.util
-import os
 import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -67,8 +64,6 @@ def _activate() -> Any:
     far, in its module's namespace, so a kernel that calls another finds the compiled one
     (numba resolves globals when it compiles).  Called by the first kernel call."""
     if "numba" not in _loaded:
-        # one cache for every CPU of the architecture (module docstring); read at import
-        os.environ.setdefault("NUMBA_CPU_NAME", "generic")
         import numba
 
         _loaded["numba"] = numba

@@ -2,8 +2,9 @@
 
     .venv/bin/python scripts/bench_generic_cpu.py --reps 5
 
-hilbench/kernels.py compiles numba's kernels for ``NUMBA_CPU_NAME=generic`` (one cache for
-every CPU that sees the tree: the VM guest, docs/vcan-vm.md).  This measures what that costs:
+The VM tier compiles numba's kernels for ``NUMBA_CPU_NAME=generic`` (one cache for the host
+and the emulated guest that share the tree, docs/vcan-vm.md).  This measures what generic
+code costs against the host's own CPU, and so why the product does not default to it:
 ``hilbench sim`` of the paper's scenario with UM-AMPC (in-process, no files), in a fresh
 process per measurement with ``NUMBA_CPU_NAME`` = ``generic`` or ``host`` (numba keeps both in
 its cache, keyed by CPU), alternating generic, host, generic, host, ... so both see the same

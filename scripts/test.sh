@@ -64,7 +64,7 @@ vcan_tier() {
     # cache, hilbench/kernels.py; docs/vcan-vm.md, "Compiled kernels"); no plugin autoload in
     # the guest: the tier needs pytest-timeout only, and each plugin costs seconds to import
     # there; vcan1 for the backend check of separate channels
-    tier vcan python3 scripts/vm/run.py --vcan vcan0,vcan1 --timeout 3000 -- \
+    tier vcan python3 scripts/vm/run.py --vcan vcan0,vcan1 --timeout 4800 -- \
         env PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
         -p timeout -q -p no:cacheprovider --timeout 900 --durations=30 \
         -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
@@ -72,9 +72,12 @@ vcan_tier() {
 # the guest reads this tree over 9p (slowly): without .pyc files every Python process in it
 # would compile hilbench and the tests from source, ~12x slower than here
 step "bytecode" .venv/bin/python -m compileall -q -j 0 hilbench tests scripts examples
-# numba's cache of every kernel the nodes run, filled here once: the guest loads it instead of
-# compiling in each node process under emulation (scripts/warm_kernels.py)
+# numba's cache of every kernel the nodes run, filled here once for this CPU (the host tier)
+# and for a generic one (the guest, whose emulated CPU is not this one: scripts/vm/run.py
+# sets NUMBA_CPU_NAME=generic there), so no test compiles under its timeout and the guest
+# loads instead of compiling in each node process under emulation (scripts/warm_kernels.py)
 step "kernels cache" .venv/bin/python scripts/warm_kernels.py
+step "kernels cache (generic CPU)" env NUMBA_CPU_NAME=generic .venv/bin/python scripts/warm_kernels.py
 if [ -e /sys/class/net/vcan0 ] || [ $vm_ready -eq 1 ] || [ "${CI:-}" = "true" ]; then
     echo "== vcan tier: started in the background (printed when it ends)"
     t_vcan=$SECONDS

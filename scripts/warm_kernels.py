@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """Fill numba's cache with every compiled kernel the bench's built-in nodes run.
 
-scripts/test.sh runs this on the host before the VM tier.  The kernels are compiled for a
-generic CPU (hilbench/kernels.py sets ``NUMBA_CPU_NAME=generic`` unless the environment sets
-it), so the software-emulated guest, whose CPU is not the host's, loads what the host compiled
-(the repository is the guest's read-write tree, the cache is next to the modules:
-``__pycache__/*.nbi``) instead of compiling the kernels in each node process, three at once,
-minutes of CPU under emulation.  docs/vcan-vm.md, "Compiled kernels".
+scripts/test.sh runs this on the host before the tiers, twice: for this CPU (the host tier's
+tests then load instead of compiling under their timeouts) and with ``NUMBA_CPU_NAME=generic``
+for the VM guest, whose emulated CPU is not the host's (scripts/vm/run.py sets the same
+variable in the guest): numba keys a cached kernel by the CPU it was compiled for, so without
+a shared CPU name every node process of the guest compiled the kernels again, minutes of CPU
+under emulation.  The guest loads what the host compiled (the repository is the guest's
+read-write tree, the cache is next to the modules: ``__pycache__/*.nbi``).
+docs/vcan-vm.md, "Compiled kernels".
 
 Prints one line: the kernels' state and how long the warm-up took.  A pure-Python install
 (no numba, or ``HILBENCH_KERNELS=python``) has nothing to warm and says so.
@@ -41,7 +43,7 @@ def main() -> int:
         warm_up_vcu(scn)
     scn = load_scenario(paper)
     warm_up_sbw(scn, build_codec(scn, base_dir=paper.parent), base_dir=paper.parent)
-    cpu = os.environ.get("NUMBA_CPU_NAME", "host")  # kernels set it before numba imports
+    cpu = os.environ.get("NUMBA_CPU_NAME", "host")
     print(
         f"warm_kernels: {kernels.kind()} (NUMBA_CPU_NAME {cpu}) cached in "
         f"{time.monotonic() - t0:.1f} s"

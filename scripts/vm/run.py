@@ -219,6 +219,9 @@ def build_guest_script(config: VMConfig, state: Path, cached: tuple[Path, ...]) 
         )
     lines += [
         f'cd {q(str(config.repo))} || fail "no {config.repo} in the guest"',
+        # the guest's emulated CPU is not the host's: numba's kernels compiled (and cached, in
+        # the shared tree) for a generic CPU serve both (docs/vcan-vm.md, "Compiled kernels")
+        'export NUMBA_CPU_NAME="${NUMBA_CPU_NAME:-generic}"',
         shlex.join(config.command),
         "rc=$?",
         "sync",
