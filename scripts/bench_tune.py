@@ -74,7 +74,7 @@ def _one(tree: Path, particles: int, iterations: int) -> dict[str, Any]:
         result = out / "tune.json"
         if result.exists():
             data = json.loads(result.read_text(encoding="utf-8"))
-            best = data.get("best", {}).get("fitness") if isinstance(data, dict) else None
+            best = data.get("fitness") if isinstance(data, dict) else None
     return {"cpu_s": usage.ru_utime + usage.ru_stime, "wall_s": wall, "best": best}
 
 
