@@ -64,6 +64,9 @@ def readme_run(base: Path) -> ReadmeRun:
     for name in (".venv", "scenarios"):
         (base / name).symlink_to(ROOT / name)
     env = {**os.environ, "COLUMNS": "120"}
+    # the README's command as a user runs it: with the kernels the install has (the VM tier
+    # sets HILBENCH_KERNELS=python for its other tests only)
+    env.pop("HILBENCH_KERNELS", None)
     # the guest's own code, not the venv's editable install, when PYTHONPATH names a checkout
     env.setdefault("PYTHONPATH", str(ROOT))
     log = base / "candump.log"

@@ -30,11 +30,11 @@ from rich.text import Text
 
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
+from hilbench.cli.live_plane import plane_text
 from hilbench.errors import ConfigError, HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
     from hilbench.live import LiveMonitor, LiveSnapshot
-    from hilbench.live.plane import PlaneView
     from hilbench.nodes.context import BenchContext
 
 __all__ = ["LiveView", "live_view", "render", "watch"]
@@ -194,25 +194,6 @@ def _state(s: LiveSnapshot) -> Text:
     return Text("running", style="cyan")
 
 
-_PLANE_STYLES = {"r": "grey50", "d": "green", "v": "bold red"}
-
-
-def _plane(view: PlaneView) -> Text:
-    """The road (grey), the driven path (green) and the vehicle (red) in the plane: runs of
-    one style appended at a time (a style per cell would cost a span per character)."""
-    out = Text(no_wrap=True, overflow="crop")
-    out.append(f"plane view ({view.note}; grey road, green driven)\n", style="dim")
-    for row, kinds in zip(view.rows, view.styles, strict=True):
-        start = 0
-        for k in range(1, len(row) + 1):
-            if k == len(row) or kinds[k] != kinds[start]:
-                out.append(row[start:k], style=_PLANE_STYLES.get(kinds[start], ""))
-                start = k
-        out.append("\n")
-    out.rstrip()
-    return out
-
-
 def render(
     snap: LiveSnapshot,
     *,
@@ -248,7 +229,7 @@ def render(
     )
     parts: list[RenderableType] = [head, bar, _values_text(snap), _Rates(snap)]
     if snap.plane is not None:
-        parts.append(_plane(snap.plane))
+        parts.append(plane_text(snap.plane))
     if error is not None:
         parts.append(Text(error, style="red"))
     return Panel(Group(*parts), title="hilbench live", title_align="left")

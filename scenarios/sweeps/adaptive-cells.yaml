@@ -1,4 +1,4 @@
-# The default horizons' 9-cell check (docs/modelling.md, "The default is `scaling: base`"):
+# The 9-cell check of the default horizons (docs/modelling.md, scaling: base).
 # MPC, AMPC and UM-AMPC on the followable ISO 3888-2 path of each cell's speed, Gaussian delay
 # peak 3 Ts, seed 1, at 40 / 80 / 120 km/h x Ts 0.01 / 0.02 / 0.05 s (27 runs, ~2 CPU min).
 #   hilbench sweep scenarios/sweeps/adaptive-cells.yaml --out runs/adaptive-cells

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
 from hilbench.nodes import run_bench
@@ -16,7 +17,12 @@ from hilbench.scenario import load_scenario
 from tests.helpers import PAPER
 
 
-def test_auto_dilation_completes_with_zero_bench_overruns(tmp_path: Path) -> None:
+def test_auto_dilation_completes_with_zero_bench_overruns(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the nodes with the kernels the install has, as a user runs them (the VM tier sets
+    # HILBENCH_KERNELS=python for its other tests; scripts/test.sh)
+    monkeypatch.delenv("HILBENCH_KERNELS", raising=False)
     said: list[str] = []
     scn = load_scenario(
         PAPER,
