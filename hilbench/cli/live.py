@@ -30,7 +30,6 @@ from rich.text import Text
 
 from hilbench.cli.common import console as out_console
 from hilbench.cli.common import guarded
-from hilbench.cli.live_plane import plane_text
 from hilbench.errors import ConfigError, HilbenchError, InputError, ScenarioError
 
 if TYPE_CHECKING:
@@ -229,6 +228,8 @@ def render(
     )
     parts: list[RenderableType] = [head, bar, _values_text(snap), _Rates(snap)]
     if snap.plane is not None:
+        from hilbench.cli.live_plane import plane_text  # numpy: not at CLI start-up
+
         parts.append(plane_text(snap.plane))
     if error is not None:
         parts.append(Text(error, style="red"))
