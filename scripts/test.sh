@@ -64,11 +64,8 @@ vcan_tier() {
     # cache, hilbench/kernels.py; docs/vcan-vm.md, "Compiled kernels"); no plugin autoload in
     # the guest: the tier needs pytest-timeout only, and each plugin costs seconds to import
     # there; vcan1 for the backend check of separate channels
-    # the README's vcan0 run (tests/vcan_run.py) drops HILBENCH_KERNELS and runs with them;
-    # the other tests keep pure Python: with compiled kernels the external VCU's first step
-    # (numba loading in the guest) overran its 5 s lockstep answer limit in CI (session 10)
     tier vcan python3 scripts/vm/run.py --vcan vcan0,vcan1 --timeout 4800 -- \
-        env HILBENCH_KERNELS=python PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
+        env PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 .venv/bin/python -m pytest \
         -p timeout -q -p no:cacheprovider --timeout 900 --durations=30 \
         -m vcan tests/vcan tests/nodes tests/bus/test_backends.py
 }

@@ -54,6 +54,17 @@ def readme_command() -> list[str]:
 _cache: dict[str, ReadmeRun] = {}
 
 
+def install_env() -> dict[str, str]:
+    """The environment of the README run, for it and for anything that must match it (a
+    replay of its log): the kernels the install has, whatever ``HILBENCH_KERNELS`` the
+    caller's environment holds (``metrics.json`` records which kernels ran), and the guest's
+    own code, not the venv's editable install, when ``PYTHONPATH`` names a checkout."""
+    env = {**os.environ, "COLUMNS": "120"}
+    env.pop("HILBENCH_KERNELS", None)
+    env.setdefault("PYTHONPATH", str(ROOT))
+    return env
+
+
 def readme_run(base: Path) -> ReadmeRun:
     """The run (once per session; ``base``: an empty scratch directory for the first call)."""
     if "run" in _cache:
@@ -63,12 +74,7 @@ def readme_run(base: Path) -> ReadmeRun:
     base.mkdir(parents=True, exist_ok=True)
     for name in (".venv", "scenarios"):
         (base / name).symlink_to(ROOT / name)
-    env = {**os.environ, "COLUMNS": "120"}
-    # the README's command as a user runs it: with the kernels the install has (the VM tier
-    # sets HILBENCH_KERNELS=python for its other tests only)
-    env.pop("HILBENCH_KERNELS", None)
-    # the guest's own code, not the venv's editable install, when PYTHONPATH names a checkout
-    env.setdefault("PYTHONPATH", str(ROOT))
+    env = install_env()
     log = base / "candump.log"
     with log.open("w") as fh:
         dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=fh)

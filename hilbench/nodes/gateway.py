@@ -135,6 +135,16 @@ class GatewayNode(Node):
                 ) or clock_frame(m, ClockTick, tick=k, phases=(TickPhase.STOP,))
 
             if self.external_vcu:
+                # the external VCU's limit runs from the plant's SAMPLE tick, not from this
+                # node's last acknowledgement: the plant's own period (its first one loads the
+                # compiled kernels: seconds in the VM) is the launcher's to watch, not the VCU's
+                def sample(m: BusMessage, k: int = k) -> bool:
+                    phases = (TickPhase.SAMPLE, TickPhase.STOP)
+                    return clock_frame(m, ClockTick, tick=k, phases=phases)
+
+                msg = self.wait_for(sample, self.handle, f"CLK_Tick SAMPLE {k} from the plant")
+                if isinstance(msg, ClockTick) and msg.phase is TickPhase.STOP:
+                    return
                 msg = self.wait_for(
                     turn,
                     self.handle,

@@ -378,8 +378,9 @@ class BusConfig(Frozen):
         default=5.0,
         description=(
             "External VCU, lockstep: the longest wall time the gateway waits for the "
-            "CLK_Ack_VCU of one tick; then the run stops with an error naming the tick "
-            "(metrics.json complete: false, bus.log kept). Realtime: silence is counted "
+            "CLK_Ack_VCU of one tick, from the plant's CLK_Tick SAMPLE of that tick; then "
+            "the run stops with an error naming the tick (metrics.json complete: false, "
+            "bus.log kept). Realtime: silence is counted "
             "as missed periods, never an error."
         ),
     )

@@ -20,8 +20,8 @@ from tests.helpers import PAPER
 def test_auto_dilation_completes_with_zero_bench_overruns(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # the nodes with the kernels the install has, as a user runs them (the VM tier sets
-    # HILBENCH_KERNELS=python for its other tests; scripts/test.sh)
+    # the nodes with the kernels the install has, as a user runs them (whatever
+    # HILBENCH_KERNELS the caller's environment holds)
     monkeypatch.delenv("HILBENCH_KERNELS", raising=False)
     said: list[str] = []
     scn = load_scenario(

@@ -20,11 +20,10 @@ from pathlib import Path
 
 import can
 import pytest
-from typer.testing import CliRunner
 
 from hilbench.bus.codec import DEFAULT_DBC, Codec
-from hilbench.cli.app import app
 from tests.vcan_run import ReadmeRun as Recorded
+from tests.vcan_run import install_env
 
 #: Metrics that describe the run itself (bus, timing), not what the frames say.
 #: (solver_*: the run's own timing, which the CLI run records and a replay cannot know)
@@ -43,19 +42,19 @@ PLANT_FRAMES = {m.frame_id for m in Codec().database.messages if m.senders == ["
 
 def test_replay_of_the_candump_log_reproduces_the_run(paper_run: Recorded, tmp_path: Path) -> None:
     run_dir = paper_run.result.out_dir
-    res = CliRunner().invoke(
-        app,
+    # a process of its own, with the run's environment: the kernels the run had (metrics.json
+    # names them; this process has whatever HILBENCH_KERNELS the caller's environment holds)
+    res = subprocess.run(
         [
-            "replay",
-            str(paper_run.candump_log),
-            "--scenario",
-            str(run_dir / "scenario.yaml"),
-            "--out",
-            str(tmp_path),
-            "--quiet",
+            *(sys.executable, "-m", "hilbench", "replay", str(paper_run.candump_log)),
+            *("--scenario", str(run_dir / "scenario.yaml"), "--out", str(tmp_path), "--quiet"),
         ],
+        env=install_env(),
+        capture_output=True,
+        text=True,
+        check=False,
     )
-    assert res.exit_code == 0, res.output
+    assert res.returncode == 0, res.stdout + res.stderr
     ran = json.loads((run_dir / "metrics.json").read_text())
     replayed = json.loads((tmp_path / "metrics.json").read_text())
     keys = (set(ran) | set(replayed)) - RUN_ONLY
