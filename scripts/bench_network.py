@@ -1,71 +1,47 @@
 """Speed of ``hilbench sim`` with the bus's own timing and a 60 % restbus, against timing off.
 
-    .venv/bin/python scripts/bench_network.py [--reps N] [--load L] [--duration-s S]
+    .venv/bin/python scripts/bench_network.py [--reps N] [--load L] [--duration-s S] [--profile]
 
 Runs the paper scenario (scenarios/paper-dlc-120.yaml) in process: timing off (today's sim),
-then ``bus.timing: {}`` (the DBC's 500 kbit/s / 2 Mbit/s) with a synthetic periodic restbus
-of ``--load`` of the bus (20 messages 0x600.., 8 bytes, one sender each, staggered phases:
-the minimal source below, until the scenario's restbus kinds are used).  Each is run
-``--reps`` times alternately; the figure is the best x real time (simulated seconds per
-second), by wall clock and by the process's CPU time; the ratio off / on is printed beside.
-The target is 30x real time or faster with timing on.  The machine's load average is printed
-first: on a shared machine the wall figures are low and noisy, the CPU-time ratio less so.
+then ``bus.timing: {}`` (the DBC's 500 kbit/s / 2 Mbit/s) with the scenario's own synthetic
+restbus, ``bus.restbus: [{kind: load, load: L}]`` (16 periodic 8-byte messages 0x600-0x7EF,
+one sender each: hilbench/network/restbus_load.py).  Each is run ``--reps`` times alternately;
+the figure is the best x real time (simulated seconds per second), by wall clock and by the
+process's CPU time; the ratio off / on is printed beside.  The target is 30x real time or
+faster with timing on.  The machine's load average is printed first: on a shared machine the
+wall figures are low and noisy, the CPU-time ratio less so.  ``--profile``: a cProfile of one
+timing-on run instead (the 25 costliest functions by own time).
 Results: docs/network.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import pstats
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from hilbench.network.framelen import frame_bits
-from hilbench.network.types import WireFrame
 from hilbench.scenario import load_scenario
 from hilbench.sim.runner import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper-dlc-120.yaml"
-PAYLOAD = bytes(range(1, 9))
 
 
-class PeriodicLoad:
-    """``n`` periodic 8-byte messages from 0x600, one sender each: ``load`` of the bus."""
-
-    def __init__(self, load: float, bitrate: float, n: int = 20, id0: int = 0x600) -> None:
-        self.name = "periodic"
-        self.load = load
-        bits = [frame_bits(id0 + i, PAYLOAD)[0] for i in range(n)]
-        self.period = sum(bits) / bitrate / load
-        self._ids = [id0 + i for i in range(n)]
-        self._k = [0] * n
-        self._phase = [i * self.period / n for i in range(n)]
-
-    def frames_until(self, t_end: float) -> Iterator[WireFrame]:
-        out = []
-        for i, ident in enumerate(self._ids):
-            k = self._k[i]
-            while (t := self._phase[i] + k * self.period) <= t_end:
-                out.append(
-                    WireFrame(t_queued=t, sender=f"rb{i}", arbitration_id=ident, data=PAYLOAD)
-                )
-                k += 1
-            self._k[i] = k
-        out.sort(key=lambda f: f.t_queued)
-        return iter(out)
+def _scenario(on: bool, load: float, duration_s: float) -> Any:
+    over: dict[str, object] = {"duration_s": duration_s}
+    if on:
+        over["bus"] = {"timing": {}, "restbus": [{"kind": "load", "load": load}]}
+    return load_scenario(PAPER, overrides=over)
 
 
 def _run(on: bool, load: float, duration_s: float) -> tuple[float, float, dict[str, object]]:
-    over: dict[str, object] = {"duration_s": duration_s}
-    if on:
-        over["bus"] = {"timing": {}}
-    scn = load_scenario(PAPER, overrides=over)
-    restbus = [PeriodicLoad(load, 500_000)] if on else None
+    scn = _scenario(on, load, duration_s)
     w0, c0 = time.perf_counter(), time.process_time()
-    res = simulate(scn, include_timing=False, restbus=restbus)
+    res = simulate(scn, base_dir=PAPER.parent, include_timing=False)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     sim_s = res.steps * scn.ts_s
     return sim_s / wall, sim_s / cpu, res.metrics
@@ -76,7 +52,15 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--load", type=float, default=0.6)
     ap.add_argument("--duration-s", type=float, default=10.0)
+    ap.add_argument("--profile", action="store_true", help="profile one timing-on run")
     args = ap.parse_args()
+    if args.profile:
+        _run(True, args.load, 0.5)  # warm
+        scn = _scenario(True, args.load, args.duration_s)
+        prof = cProfile.Profile()
+        prof.runcall(simulate, scn, base_dir=PAPER.parent, include_timing=False)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+        return
     load1, load5, _ = os.getloadavg()
     print(
         f"machine: {os.cpu_count()} CPUs, load average {load1:.2f} (1 min) {load5:.2f} (5 min)"

@@ -37,6 +37,7 @@ from hilbench.metrics.sketch import QuantileSketch
 from hilbench.network.framelen import fd_dlc
 from hilbench.network.latency import LatencyHistogram
 from hilbench.network.medium import BusMedium, Delivery
+from hilbench.network.periodic import PeriodicSource
 from hilbench.network.types import RestbusSource, WireFrame
 
 __all__ = [
@@ -147,6 +148,8 @@ class BenchNetwork:
         self._t_bit = 1.0 / medium.bitrate
         self._load = QuantileSketch()
         self._load_max = 0.0
+        self._renamed: dict[int, tuple[WireFrame, WireFrame]] = {}  # a restbus template that
+        # names a bench node as its sender -> its copy under "restbus:NAME"
 
     def on(self, name: str, handler: Handler) -> None:
         """Call ``handler(delivery, payload)`` when a frame ``name`` reaches its receivers."""
@@ -173,6 +176,9 @@ class BenchNetwork:
         medium = self.medium
         submit = medium.submit
         for src in self.restbus:
+            if isinstance(src, PeriodicSource):  # templates, no copy per frame
+                self._offer_periodic(src, t_end)
+                continue
             for frame in src.frames_until(t_end):
                 fr = frame
                 if fr.t_queued < medium.now or fr.sender in BENCH_NODES:
@@ -182,6 +188,20 @@ class BenchNetwork:
                         t_queued=max(fr.t_queued, medium.now),
                     )
                 submit(fr, quiet=True)
+
+    def _offer_periodic(self, src: PeriodicSource, t_end: float) -> None:
+        """:meth:`offer_until` of one periodic source, the same frames at the same times."""
+        medium = self.medium
+        submit_quiet, now = medium.submit_quiet, medium.now
+        renamed = self._renamed
+        for t, template in src.timed_until(t_end):
+            fr = template
+            if fr.sender in BENCH_NODES:
+                alias = renamed.get(id(fr))
+                if alias is None or alias[0] is not fr:
+                    alias = renamed[id(fr)] = (fr, replace(fr, sender=f"restbus:{fr.sender}"))
+                fr = alias[1]
+            submit_quiet(fr, t if t >= now else now)
 
     def pump(
         self,

@@ -109,11 +109,14 @@ _Info = tuple[int, float, float, int, int, int]
 class _Head:
     """A sender's queue head while it waits or competes (mutable: one per head)."""
 
-    __slots__ = ("attempts", "frame", "info", "lost", "order", "quiet", "sender")
+    __slots__ = ("attempts", "frame", "info", "lost", "order", "quiet", "sender", "t_queued")
 
-    def __init__(self, frame: WireFrame, info: _Info, order: int, quiet: bool) -> None:
+    def __init__(
+        self, frame: WireFrame, info: _Info, order: int, quiet: bool, t_queued: float
+    ) -> None:
         self.frame = frame
         self.quiet = quiet
+        self.t_queued = t_queued  # the frame's, or a quiet template's own instant
         self.sender = frame.sender
         self.info = info
         self.order = order
@@ -159,7 +162,8 @@ class BusMedium:
         self.counters = MediumCounters()
         self.tec: dict[str, int] = {}
         self.rec: dict[str, int] = {}
-        self._queues: dict[str, deque[tuple[WireFrame, bool]]] = {}
+        # per sender: (frame, quiet, t_queued); a quiet template's t_queued is its own
+        self._queues: dict[str, deque[tuple[WireFrame, bool, float]]] = {}
         self._blocked: dict[str, float] = {}  # sender -> earliest next SOF (suspend, bus-off)
         self._future: list[tuple[float, int, _Head]] = []  # heads not yet ready, by time
         self._ready: list[tuple[int, int, _Head]] = []  # heads competing, by arbitration key
@@ -171,6 +175,7 @@ class BusMedium:
         self.quiet_frames = 0
         self.quiet_latency = LatencyHistogram(1.0 / self.bitrate)
         self._info: dict[tuple[object, ...], _Info] = {}
+        self._template_info: dict[int, tuple[WireFrame, _Info]] = {}  # id -> (template, info)
         self._win_index = 0
         self._win_edge = self.window_s  # end of the current load window
         self._win_busy = 0.0
@@ -199,9 +204,31 @@ class BusMedium:
         if len(queue) >= self.max_queue:
             self.counters.queue_drops += 1
             return False
-        queue.append((frame, quiet))
+        queue.append((frame, quiet, frame.t_queued))
         if len(queue) == 1:
-            self._push_head(frame, quiet)
+            self._push_head(frame, quiet, frame.t_queued)
+        return True
+
+    def submit_quiet(self, template: WireFrame, t_queued: float) -> bool:
+        """:meth:`submit` of a quiet frame ``template`` queued at ``t_queued`` (its own
+        ``t_queued`` ignored): the same as submitting a copy with that time, without making
+        the copy -- a periodic restbus offers one template per message, thousands of times."""
+        if t_queued < self.now - 1e-12:
+            raise ValueError(
+                f"frame 0x{template.arbitration_id:X} queued at {t_queued} s, "
+                f"before the medium's time {self.now} s"
+            )
+        queue = self._queues.get(template.sender)
+        if queue is None:
+            queue = self._queues[template.sender] = deque()
+            self.tec.setdefault(template.sender, 0)
+            self.rec.setdefault(template.sender, 0)
+        if len(queue) >= self.max_queue:
+            self.counters.queue_drops += 1
+            return False
+        queue.append((template, True, t_queued))
+        if len(queue) == 1:
+            self._push_head(template, True, t_queued)
         return True
 
     def next_delivery(self, until: float) -> Delivery | None:
@@ -217,18 +244,20 @@ class BusMedium:
                 if t_end > until:
                     break
                 self._inflight = None
-                self.now = max(self.now, t_end)
+                if t_end > self.now:
+                    self.now = t_end
                 frame = inflight.frame
                 if not inflight.quiet:
                     return Delivery(frame, self._inflight_start, t_end, inflight.attempts)
                 self.quiet_frames += 1
-                self.quiet_latency.add(t_end - frame.t_queued)
+                self.quiet_latency.add(t_end - inflight.t_queued)
                 continue
             if self._ready:
                 s = self._idle_at
             elif self._future:
                 s = self._future[0][0]
-                s = max(s, self._idle_at)
+                if s < self._idle_at:
+                    s = self._idle_at
             else:
                 break
             if s >= until:
@@ -263,7 +292,11 @@ class BusMedium:
 
     # -- the bus's side ---------------------------------------------------------------------
 
-    def _push_head(self, frame: WireFrame, quiet: bool) -> None:
+    def _push_head(self, frame: WireFrame, quiet: bool, t_queued: float) -> None:
+        cached = self._template_info.get(id(frame)) if quiet else None
+        if cached is not None and cached[0] is frame:
+            self._push(frame, cached[1], quiet, t_queued)
+            return
         content = (
             frame.arbitration_id,
             frame.data,
@@ -276,9 +309,16 @@ class BusMedium:
         info = self._info.get(content)
         if info is None:
             info = self._frame_info(frame, content)
-        head = _Head(frame, info, self._order, quiet)
+        if quiet:  # a template comes again: its info by identity next time (bounded)
+            if len(self._template_info) > 1 << 12:
+                self._template_info.clear()
+            self._template_info[id(frame)] = (frame, info)
+        self._push(frame, info, quiet, t_queued)
+
+    def _push(self, frame: WireFrame, info: _Info, quiet: bool, t_queued: float) -> None:
+        head = _Head(frame, info, self._order, quiet, t_queued)
         self._order += 1
-        ready_at = frame.t_queued
+        ready_at = t_queued
         if self._blocked:
             ready_at = max(ready_at, self._blocked.get(frame.sender, 0.0))
         heapq.heappush(self._future, (ready_at, head.order, head))
@@ -328,9 +368,10 @@ class BusMedium:
         self._idle_at = end
         t_end = s + eof
         if head.quiet and t_end <= until:
-            self.now = max(self.now, t_end)
+            if t_end > self.now:
+                self.now = t_end
             self.quiet_frames += 1
-            self.quiet_latency.add(t_end - head.frame.t_queued)
+            self.quiet_latency.add(t_end - head.t_queued)
         else:
             self._inflight = head
             self._inflight_start = s

@@ -43,6 +43,17 @@ class PeriodicSource:
         self._heap = [(m.phase_s, i, 0) for i, m in enumerate(self.messages)]
         heapq.heapify(self._heap)
 
+    def timed_until(self, t_end: float) -> Iterator[tuple[float, WireFrame]]:
+        """What :meth:`frames_until` yields, as (t_queued, the message's own frame): the
+        frame is the message's template (its ``t_queued`` ignored), not a copy (for
+        :meth:`~hilbench.network.medium.BusMedium.submit_quiet`)."""
+        heap, msgs = self._heap, self.messages
+        while heap and heap[0][0] <= t_end:
+            t, i, k = heap[0]
+            m = msgs[i]
+            heapq.heapreplace(heap, (m.phase_s + (k + 1) * m.period_s, i, k + 1))
+            yield t, m.frame
+
     def frames_until(self, t_end: float) -> Iterator[WireFrame]:
         """Every frame not yet yielded whose ``t_queued <= t_end``, in time order."""
         heap, msgs = self._heap, self.messages

@@ -1,4 +1,6 @@
-"""A minimal periodic restbus source for the tests (the RestbusSource protocol)."""
+"""A minimal periodic restbus source for the tests: the RestbusSource protocol alone, not
+hilbench.network.periodic (whose sources take the medium's template path), so the tests that use
+it run the generic path of NetworkCore.offer_until."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""scripts/bench_network.py: its synthetic restbus offers the share of the bus it is asked for."""
+"""scripts/bench_network.py: the restbus it runs is the scenario's own ``kind: load`` item, and
+it offers the share of the bus the benchmark names."""
 
 from __future__ import annotations
 
@@ -9,11 +10,12 @@ from pathlib import Path
 import pytest
 
 from hilbench.network.medium import BusMedium
+from hilbench.network.plan import check_network
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_the_benchmark_source_offers_its_load() -> None:
+def test_the_benchmark_restbus_offers_its_load() -> None:
     spec = importlib.util.spec_from_file_location(
         "bench_network", ROOT / "scripts" / "bench_network.py"
     )
@@ -21,10 +23,14 @@ def test_the_benchmark_source_offers_its_load() -> None:
     mod = importlib.util.module_from_spec(spec)
     sys.modules["bench_network"] = mod
     spec.loader.exec_module(mod)
-    src = mod.PeriodicLoad(0.6, 500_000)
+    scn = mod._scenario(True, 0.6, 2.0)
+    assert [item.kind for item in scn.bus.restbus] == ["load"]
+    assert mod._scenario(False, 0.6, 2.0).bus.timing is None
+    sources = check_network(scn, mod.PAPER.parent)
     medium = BusMedium(500_000)
-    for f in src.frames_until(2.0):
-        medium.submit(f, quiet=True)
+    for src in sources:
+        for f in src.frames_until(2.0):
+            medium.submit(f, quiet=True)
     medium.deliveries_until(2.0)
     loads = medium.drain_windows()
     assert len(loads) == 20

@@ -257,3 +257,60 @@ def test_latency_histogram_quantiles_to_one_bit() -> None:
     h.add(5000 * T_BIT)  # beyond the cap: coarse bins of 64 bits, still bounded
     assert len(h.bins) == 101
     assert LatencyHistogram(T_BIT).quantile(0.5) is None
+
+
+def _state(m: BusMedium) -> tuple[object, ...]:
+    c = m.counters
+    return (
+        m.now,
+        m.quiet_frames,
+        dict(m.quiet_latency.bins),
+        m.quiet_latency.max_s,
+        (c.frames, c.arbitration_waits, c.queue_drops, c.error_frames, c.bus_off, c.busy_s),
+        dict(m.tec),
+        dict(m.rec),
+        m.drain_windows(),
+    )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_quiet_template_is_the_same_as_its_copies(seed: int) -> None:
+    """submit_quiet(template, t) (the periodic restbus: one template per message) leaves the
+    medium exactly as submit(copy at t, quiet=True) does, deliveries of loud frames between
+    them included: random senders, identifiers, shared senders, bit errors, full queues."""
+    rng = np.random.default_rng(seed)
+    templates = [
+        _frame(0.0, f"s{rng.integers(4)}", int(rng.integers(0x100, 0x110)), data=bytes(int(n)))
+        for n in rng.integers(0, 9, size=12)
+    ]
+    loud = [_frame(0.0, "bench", 0x0A0 + i, data=DATA) for i in range(3)]
+    ber = float(rng.choice([0.0, 1e-4, 2e-3]))
+    pair = [
+        BusMedium(RATE, bit_error_rate=ber, rng=np.random.default_rng(seed), max_queue=8)
+        for _ in range(2)
+    ]
+    got: list[list[tuple[int, float, float, int]]] = [[], []]
+    t = 0.0
+    for step in range(400):
+        t_end = (step + 1) * 1e-3
+        offers = sorted(rng.uniform(t, t_end, size=int(rng.integers(0, 12))))  # up to 2x the bus
+        which = rng.integers(len(templates), size=len(offers))
+        for j, m in enumerate(pair):
+            for at, w in zip(offers, which, strict=True):
+                tpl = templates[int(w)]
+                if j == 0:
+                    m.submit_quiet(tpl, float(at))
+                else:
+                    m.submit(
+                        WireFrame(float(at), tpl.sender, tpl.arbitration_id, tpl.data),
+                        quiet=True,
+                    )
+            if step % 7 == 0:
+                f = loud[step % 3]
+                m.submit(WireFrame(t, f.sender, f.arbitration_id, f.data))
+            while (d := m.next_delivery(t_end)) is not None:
+                got[j].append((d.frame.arbitration_id, d.t_start, d.t_delivered, d.attempts))
+        t = t_end
+    assert got[0] == got[1] and len(got[0]) > 30
+    assert _state(pair[0]) == _state(pair[1])
+    assert pair[0].quiet_frames > 500 and pair[0].counters.queue_drops > 0
