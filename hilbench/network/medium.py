@@ -244,8 +244,7 @@ class BusMedium:
                 if t_end > until:
                     break
                 self._inflight = None
-                if t_end > self.now:
-                    self.now = t_end
+                self.now = max(self.now, t_end)
                 frame = inflight.frame
                 if not inflight.quiet:
                     return Delivery(frame, self._inflight_start, t_end, inflight.attempts)
@@ -256,8 +255,7 @@ class BusMedium:
                 s = self._idle_at
             elif self._future:
                 s = self._future[0][0]
-                if s < self._idle_at:
-                    s = self._idle_at
+                s = max(s, self._idle_at)
             else:
                 break
             if s >= until:
@@ -368,8 +366,7 @@ class BusMedium:
         self._idle_at = end
         t_end = s + eof
         if head.quiet and t_end <= until:
-            if t_end > self.now:
-                self.now = t_end
+            self.now = max(self.now, t_end)
             self.quiet_frames += 1
             self.quiet_latency.add(t_end - head.t_queued)
         else:
