@@ -65,6 +65,8 @@ def _progress(s: LiveSnapshot) -> str:
 
 def _values(s: LiveSnapshot) -> list[tuple[str, str]]:
     """(label, value) rows of the values block."""
+    from hilbench.cli.live_network import network_rows  # numpy: not at CLI start-up
+
     k = _DASH if s.k is None else str(s.k)
     kmh = _num(s.speed_kmh, ".1f", " km/h")
     recent = " ".join(f"{d:.1f}" for d in s.recent_delays_ms)
@@ -101,6 +103,7 @@ def _values(s: LiveSnapshot) -> list[tuple[str, str]]:
             f"foreign {s.foreign}  malformed {s.malformed}  CRC {s.crc_errors}  "
             f"counter {s.counter_errors}",
         ),
+        *network_rows(s.network),
     ]
 
 

@@ -60,8 +60,10 @@ from hilbench.bus.messages import (
 )
 from hilbench.core.build import max_steps
 from hilbench.errors import BusError
+from hilbench.live.network import LiveNetwork, NetworkView
 from hilbench.live.plane import PlaneMap, PlaneView
 from hilbench.live.tail import TailReader
+from hilbench.network.plan import bus_bitrates
 from hilbench.scenario import Scenario
 from hilbench.track import make_track
 from hilbench.track.projection import PathTracker
@@ -150,6 +152,8 @@ class LiveSnapshot:
     laps: int = 1
     plane: PlaneView | None = None
     """The road and the driven path in the plane (:mod:`hilbench.live.plane`)."""
+    network: NetworkView | None = None
+    """The bus load of the log and the target angle's latency (:mod:`hilbench.live.network`)."""
 
     @property
     def speed_kmh(self) -> float | None:
@@ -209,6 +213,7 @@ class LiveMonitor:
         self._t0 = clock()
         db = self.codec.database
         self._known = {(m.frame_id, m.is_extended_frame): (m.name, m.length) for m in db.messages}
+        self._bus_rates = bus_bitrates(scenario, db)
         self._log = TailReader(self.run_dir / "bus.log")
         self._vcu = TailReader(self.run_dir / "vcu.csv")
         self._reset()
@@ -236,6 +241,7 @@ class LiveMonitor:
         self._delay_max: float | None = None
         self._n_delays = 0
         self._latch = LatchAssembler()
+        self._net = LiveNetwork(self._bus_rates)
         self._overwritten = 0
         self._latches = 0
         self._misses: dict[str, int] = {}
@@ -281,6 +287,7 @@ class LiveMonitor:
         if frame is None:
             self._malformed += 1
             return
+        self._net.frame(frame)
         if frame.is_error_frame or frame.is_remote_frame:
             self._foreign += 1
             return
@@ -360,6 +367,7 @@ class LiveMonitor:
         if parts is not None:
             self._overwritten += parts.mailbox.overwritten
             self._latches += 1
+            self._net.latch(parts)
 
     def _read_vcu(self) -> None:
         restarts = self._vcu.restarts
@@ -444,6 +452,7 @@ class LiveMonitor:
             lap=self._lap(),
             laps=self.track.laps if self.track.closed else 1,
             plane=self._plane.view(),
+            network=self._net.view(),
         )
 
     def _lap(self) -> int | None:

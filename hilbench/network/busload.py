@@ -21,6 +21,7 @@ Memory: one number per interval; a log whose span would need more than
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -30,7 +31,7 @@ from hilbench.network.framelen import wire_bits
 from hilbench.network.logread import iter_log, wire_frame
 from hilbench.scenario.network import MAX_BITRATE, MAX_DATA_BITRATE
 
-__all__ = ["MAX_INTERVALS", "BusLoad", "check_rates", "log_busload"]
+__all__ = ["MAX_INTERVALS", "BusLoad", "LoadMeter", "check_rates", "log_busload"]
 
 #: Most intervals one busload keeps (10 million: an hour at 0.36 ms, ~80 MB of floats).
 MAX_INTERVALS = 10_000_000
@@ -91,6 +92,96 @@ def check_rates(bitrate: int, data_bitrate: int | None, interval_ms: float) -> i
     return data
 
 
+class LoadMeter:
+    """The load figures of :func:`log_busload`, fed one frame at a time (the rules of the
+    module docstring): ``hilbench busload`` and the live view's bus load are this one count.
+
+    ``keep``: how many complete intervals to remember (None: all, up to ``max_intervals``,
+    else ValueError; a number: the newest ones, for a view that runs for hours).
+    """
+
+    def __init__(
+        self,
+        bitrate: float,
+        data_bitrate: float,
+        interval_s: float,
+        *,
+        keep: int | None = None,
+        max_intervals: int = MAX_INTERVALS,
+    ) -> None:
+        self.bitrate = bitrate
+        self.data_bitrate = data_bitrate
+        self.width = interval_s
+        self.keep = keep
+        self.max_intervals = max_intervals
+        self.frames = self.nominal_bits = self.data_bits = 0
+        self.wire_s = self._first_wire = 0.0
+        self._t0 = self._t_last = 0.0
+        self._busy: deque[float] | list[float] = [] if keep is None else deque(maxlen=keep + 1)
+        self._k0 = 0  # the interval index of self._busy[0]
+        self._max_complete = 0.0
+
+    def add(self, t: float, nominal_bits: int, data_bits: int) -> float:
+        """Count one frame logged at ``t`` (s); its wire time, s."""
+        seconds = nominal_bits / self.bitrate + data_bits / self.data_bitrate
+        if self.frames == 0:
+            self._t0 = self._t_last = t
+            self._first_wire = seconds
+        self._t_last = max(self._t_last, t)
+        k = int((self._t_last - self._t0) // self.width)
+        busy = self._busy
+        if self.keep is None and k >= self.max_intervals:
+            raise ValueError(f"interval {k} beyond {self.max_intervals}")
+        end = self._k0 + len(busy)  # one past the newest interval held
+        if k >= end:
+            if busy:  # the open interval completes (and the empty ones up to k, zeros)
+                self._max_complete = max(self._max_complete, busy[-1] / self.width)
+            gap = k + 1 - end
+            if self.keep is not None and gap > self.keep + 1:  # a jump: zeros in between
+                busy.clear()
+                gap = self.keep + 1
+            busy.extend([0.0] * gap)  # a bounded deque forgets its oldest
+            self._k0 = k + 1 - len(busy)
+        busy[k - self._k0] += seconds
+        self.frames += 1
+        self.nominal_bits += nominal_bits
+        self.data_bits += data_bits
+        self.wire_s += seconds
+        return seconds
+
+    @property
+    def span_s(self) -> float:
+        """First to last timestamp, plus the first frame's own wire time."""
+        return self._t_last - self._t0 + self._first_wire if self.frames else 0.0
+
+    @property
+    def mean(self) -> float | None:
+        """Total wire time over the span (None before a frame)."""
+        return self.wire_s / self.span_s if self.frames and self.span_s > 0 else None
+
+    def intervals(self) -> list[float]:
+        """Each interval's load held (the last one still open)."""
+        return [b / self.width for b in self._busy]
+
+    @property
+    def last_complete(self) -> float | None:
+        """The load of the newest complete interval (None while only one is open)."""
+        return self._busy[-2] / self.width if len(self._busy) > 1 else None
+
+    @property
+    def start_s(self) -> float:
+        """The first frame's timestamp (0 before one)."""
+        return self._t0
+
+    @property
+    def max_complete(self) -> float | None:
+        """The largest load of a complete interval; the open one's while it is the only one
+        (as :func:`log_busload` has it); None before a frame."""
+        if self._k0 + len(self._busy) > 1:
+            return self._max_complete
+        return self._busy[0] / self.width if self._busy else None
+
+
 def log_busload(
     path: Path,
     *,
@@ -103,52 +194,38 @@ def log_busload(
     stdin; see :func:`hilbench.network.logread.iter_log`).  A junk log, bad rates or a log of
     no frames are an InputError."""
     data_rate = check_rates(bitrate, data_bitrate, interval_ms)
-    width = interval_ms / 1000.0
-    busy: list[float] = []
-    frames = nominal = fast = 0
-    wire = first_wire = 0.0
-    t0 = t_last = 0.0
+    meter = LoadMeter(bitrate, data_rate, interval_ms / 1000.0)
     for msg in iter_log(path, stream=stream):
         try:
             frame = wire_frame(msg)
             bits = wire_bits(frame)
         except ValueError as exc:
-            raise InputError(f"{path}: frame {frames + 1}: expected a CAN frame, {exc}") from None
-        seconds = bits[0] / bitrate + bits[1] / data_rate
-        t = frame.t_queued
-        if frames == 0:
-            t0 = t_last = t
-            first_wire = seconds
-        t_last = max(t_last, t)
-        k = int((t_last - t0) // width)
-        if k >= MAX_INTERVALS:
+            raise InputError(
+                f"{path}: frame {meter.frames + 1}: expected a CAN frame, {exc}"
+            ) from None
+        try:
+            meter.add(frame.t_queued, bits[0], bits[1])
+        except ValueError:
             raise InputError(
                 f"{path}: expected a log of at most {MAX_INTERVALS:,} intervals of "
-                f"{interval_ms:g} ms, got one spanning {t_last - t0:.6g} s (raise --interval-ms)"
-            )
-        if k >= len(busy):
-            busy.extend([0.0] * (k + 1 - len(busy)))
-        busy[k] += seconds
-        frames += 1
-        nominal += bits[0]
-        fast += bits[1]
-        wire += seconds
-    if frames == 0:
+                f"{interval_ms:g} ms, got one spanning {frame.t_queued - meter.start_s:.6g} s "
+                "(raise --interval-ms)"
+            ) from None
+    if meter.frames == 0:
         raise InputError(f"{path}: expected a CAN log with at least one frame, got none")
-    span = t_last - t0 + first_wire
-    loads = [b / width for b in busy]
+    loads = meter.intervals()
     complete = loads[:-1] if len(loads) > 1 else loads  # the last one ends with the log
     return BusLoad(
-        frames=frames,
-        bits=nominal + fast,
-        nominal_bits=nominal,
-        data_bits=fast,
-        wire_s=wire,
-        span_s=span,
+        frames=meter.frames,
+        bits=meter.nominal_bits + meter.data_bits,
+        nominal_bits=meter.nominal_bits,
+        data_bits=meter.data_bits,
+        wire_s=meter.wire_s,
+        span_s=meter.span_s,
         bitrate=bitrate,
         data_bitrate=data_rate,
         interval_ms=interval_ms,
-        load_mean=wire / span,
+        load_mean=meter.wire_s / meter.span_s,
         load_max=max(complete),
         intervals=loads,
     )

@@ -28,6 +28,7 @@ from hilbench.scenario.network import MAX_BITRATE, MAX_DATA_BITRATE
 __all__ = [
     "NetworkPlan",
     "bench_identifiers",
+    "bus_bitrates",
     "check_network",
     "network_plan",
     "restbus_stream",
@@ -69,6 +70,26 @@ def _rate(given: int | None, db: Any, attr: str, dbc: Path, field: str, limit: i
             f"and {attr} {value!r}",
         )
     return value
+
+
+def bus_bitrates(scn: Scenario, db: Any) -> tuple[int, int] | None:
+    """The bus's (nominal, data) bit rates for a figure of load, never an error: the rates of
+    ``bus.timing`` where given, else the DBC's ``Baudrate`` / ``BaudrateCANFD`` (the data rate
+    defaults to the nominal); None when no valid nominal rate is known (a view then shows no
+    load).  A run with ``bus.timing`` has passed :func:`network_plan`, so the two agree."""
+    timing = scn.bus.timing
+    given = (None, None) if timing is None else (timing.bitrate, timing.data_bitrate)
+
+    def rate(value: object, limit: int) -> int | None:
+        ok = isinstance(value, int) and not isinstance(value, bool) and 0 < value <= limit
+        return value if ok else None  # type: ignore[return-value]
+
+    nominal = rate(given[0] if given[0] is not None else _attribute(db, "Baudrate"), MAX_BITRATE)
+    if nominal is None:
+        return None
+    raw = given[1] if given[1] is not None else _attribute(db, "BaudrateCANFD")
+    data = rate(raw, MAX_DATA_BITRATE)
+    return nominal, data if data is not None and data >= nominal else nominal
 
 
 def network_plan(scn: Scenario, scenario_dir: Path | None) -> NetworkPlan | None:

@@ -47,6 +47,9 @@ LABELS = (
     "solver time",
     "frames",
     "bad frames",
+    "bus load",
+    "target angle latency",
+    "distribution",
     "wall/s",
     "sim/s",
 )

@@ -12,6 +12,7 @@ from collections import Counter
 from pathlib import Path
 
 import cantools
+import numpy as np
 import pytest
 from cantools.database.can import Database
 
@@ -310,3 +311,40 @@ def test_the_plane_view_draws_the_road_and_the_driven_path(
             if k in "dv":
                 near = [road[q][c] for q in range(max(0, r - 1), min(len(road), r + 2))]
                 assert "r" in near, (r, c)
+
+
+def test_the_bus_load_and_the_target_angle_latency_match_the_log(
+    run: tuple[Path, Scenario, dict[str, object]],
+) -> None:
+    """The load equals ``hilbench busload bus.log`` at the DBC's rates in 100 ms intervals;
+    the latency of each fresh applied command is the mailbox arrival minus the echoed send
+    stamp, decoded here with cantools alone."""
+    from hilbench.cli.live_network import network_rows
+    from hilbench.network.busload import log_busload
+
+    out, scn, _ = run
+    snap = LiveMonitor(out, scn).poll()
+    net = snap.network
+    assert net is not None and (net.bitrate, net.data_bitrate) == (500_000, 2_000_000)
+    ref = log_busload(out / "bus.log", bitrate=500_000, data_bitrate=2_000_000, interval_ms=100)
+    assert net.load_mean == pytest.approx(ref.load_mean, rel=1e-12)
+    assert net.load_max == pytest.approx(ref.load_max, rel=1e-12)
+    assert net.load_last == pytest.approx(ref.intervals[-2], rel=1e-12)
+    assert 0.05 < ref.load_mean < 0.5
+    lat, status = [], None
+    echo: dict[float, float] = {}
+    for name, v in _frames(out / "bus.log"):
+        if name == "SBW_Status":
+            status = v
+        elif name == "SBW_StatusEcho":
+            echo[v["AliveCounter"]] = v["SentEcho"]
+        elif name == "SBW_StatusMailbox" and status and status["Fresh"] and not status["NoCommand"]:
+            lat.append(1e-3 * (v["ArrivalTime"] - echo[v["AliveCounter"]]))
+    assert net.latencies == len(lat) > 50
+    assert net.latency_max_ms == pytest.approx(max(lat), abs=1e-9)
+    assert net.latency_p50_ms == pytest.approx(float(np.quantile(lat, 0.5)), abs=1e-9)
+    assert net.latency_p99_ms == pytest.approx(float(np.quantile(lat, 0.99)), abs=1e-9)
+    assert sum(net.hist) == len(lat) and len(net.hist) == 24
+    rows = dict(network_rows(net))
+    assert rows["bus load"].endswith("100 ms windows at 500 kbit/s / 2 Mbit/s)")
+    assert f"({len(lat)} applied)" in rows["target angle latency"]

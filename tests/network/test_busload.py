@@ -8,11 +8,12 @@ import random
 from pathlib import Path
 
 import can
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from hilbench.cli.app import app
-from hilbench.network.busload import MAX_INTERVALS, log_busload
+from hilbench.network.busload import MAX_INTERVALS, LoadMeter, log_busload
 from tests.network.test_framelen import _classic_reference, _fd_reference
 
 RATE = 500_000
@@ -147,3 +148,27 @@ def test_bad_logs(tmp_path: Path, body: bytes, why: str) -> None:
     assert len(out.strip().splitlines()) == 1 and why in out and str(log) in out
     code, out = invoke(str(tmp_path / "missing.log"), "--bitrate", str(RATE))
     assert code == 2 and "expected an existing CAN log, got no such file" in out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_bounded_load_meter_agrees_with_the_whole_count(seed: int) -> None:
+    """LoadMeter(keep=N), the live view's, gives the figures of the unbounded one (the count of
+    ``hilbench busload``) at every frame: out-of-order stamps, gaps longer than N intervals."""
+    rng = np.random.default_rng(seed)
+    whole = LoadMeter(500_000, 2_000_000, 0.01)
+    bounded = LoadMeter(500_000, 2_000_000, 0.01, keep=4)
+    t = float(rng.uniform(0, 100))
+    for _ in range(3000):
+        jump = rng.random()
+        t += float(rng.exponential(2e-4)) if jump < 0.98 else float(rng.uniform(0.0, 0.2))
+        stamp = t - float(rng.uniform(0, 1e-3)) if rng.random() < 0.05 else t
+        nominal, fast = int(rng.integers(44, 160)), int(rng.integers(0, 600))
+        for m in (whole, bounded):
+            m.add(stamp, nominal, fast)
+        loads = whole.intervals()
+        assert bounded.intervals() == loads[-5:]
+        assert bounded.last_complete == (loads[-2] if len(loads) > 1 else None)
+        complete = loads[:-1] if len(loads) > 1 else loads
+        assert bounded.max_complete == pytest.approx(max(complete), abs=1e-15)
+        assert bounded.mean == whole.mean and bounded.span_s == whole.span_s
+    assert len(whole.intervals()) > 100
