@@ -73,7 +73,8 @@ class LiveNetwork:
         self._lat: deque[float] = deque(maxlen=LATENCIES)
         self._n_lat = 0
         self.uncounted = 0
-        """Frames the load could not count (error frames; a frame no wire length fits)."""
+        """Frames the load could not count (error frames; a frame no wire length fits; a
+        timestamp that is not finite)."""
 
     def frame(self, frame: can.Message) -> None:
         if self.meter is None:
@@ -83,10 +84,9 @@ class LiveNetwork:
             return
         try:
             nominal, fast = wire_bits(wire_frame(frame))
-        except ValueError:
+            self.meter.add(float(frame.timestamp), nominal, fast)
+        except ValueError:  # no wire length fits, or a timestamp that is not finite
             self.uncounted += 1
-            return
-        self.meter.add(float(frame.timestamp), nominal, fast)
 
     def latch(self, parts: LatchParts) -> None:
         st = parts.status

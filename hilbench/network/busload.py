@@ -31,7 +31,14 @@ from hilbench.network.framelen import wire_bits
 from hilbench.network.logread import iter_log, wire_frame
 from hilbench.scenario.network import MAX_BITRATE, MAX_DATA_BITRATE
 
-__all__ = ["MAX_INTERVALS", "BusLoad", "LoadMeter", "check_rates", "log_busload"]
+__all__ = [
+    "MAX_INTERVALS",
+    "BusLoad",
+    "LoadMeter",
+    "TooManyIntervalsError",
+    "check_rates",
+    "log_busload",
+]
 
 #: Most intervals one busload keeps (10 million: an hour at 0.36 ms, ~80 MB of floats).
 MAX_INTERVALS = 10_000_000
@@ -92,6 +99,10 @@ def check_rates(bitrate: int, data_bitrate: int | None, interval_ms: float) -> i
     return data
 
 
+class TooManyIntervalsError(ValueError):
+    """A frame beyond an unbounded :class:`LoadMeter`'s ``max_intervals``."""
+
+
 class LoadMeter:
     """The load figures of :func:`log_busload`, fed one frame at a time (the rules of the
     module docstring): ``hilbench busload`` and the live view's bus load are this one count.
@@ -123,6 +134,8 @@ class LoadMeter:
 
     def add(self, t: float, nominal_bits: int, data_bits: int) -> float:
         """Count one frame logged at ``t`` (s); its wire time, s."""
+        if not math.isfinite(t):
+            raise ValueError(f"expected a finite timestamp, got {t}")
         seconds = nominal_bits / self.bitrate + data_bits / self.data_bitrate
         if self.frames == 0:
             self._t0 = self._t_last = t
@@ -131,7 +144,7 @@ class LoadMeter:
         k = int((self._t_last - self._t0) // self.width)
         busy = self._busy
         if self.keep is None and k >= self.max_intervals:
-            raise ValueError(f"interval {k} beyond {self.max_intervals}")
+            raise TooManyIntervalsError(f"interval {k} beyond {self.max_intervals}")
         end = self._k0 + len(busy)  # one past the newest interval held
         if k >= end:
             if busy:  # the open interval completes (and the empty ones up to k, zeros)
@@ -205,12 +218,14 @@ def log_busload(
             ) from None
         try:
             meter.add(frame.t_queued, bits[0], bits[1])
-        except ValueError:
+        except TooManyIntervalsError:
             raise InputError(
                 f"{path}: expected a log of at most {MAX_INTERVALS:,} intervals of "
                 f"{interval_ms:g} ms, got one spanning {frame.t_queued - meter.start_s:.6g} s "
                 "(raise --interval-ms)"
             ) from None
+        except ValueError as exc:
+            raise InputError(f"{path}: frame {meter.frames + 1}: {exc}") from None
     if meter.frames == 0:
         raise InputError(f"{path}: expected a CAN log with at least one frame, got none")
     loads = meter.intervals()

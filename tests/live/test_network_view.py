@@ -50,3 +50,14 @@ def test_sparkline_heights() -> None:
     assert sparkline(()) == "" and sparkline((0, 0)) == ""
     line = sparkline((0, 1, 50, 100))
     assert line[0] == " " and line[1] == "▁" and line[3] == "█" and len(line) == 4
+
+
+def test_frames_the_load_cannot_count_are_counted_apart() -> None:
+    net = LiveNetwork((500_000, 500_000))
+    for t in (1.0, float("nan"), float("inf"), 1e300, 1.05):
+        net.frame(can.Message(timestamp=t, arbitration_id=0x10, data=b"\x01"))
+    net.frame(can.Message(timestamp=2.0, is_error_frame=True))
+    v = net.view()
+    assert net.uncounted == 3  # NaN, inf, the error frame
+    assert net.meter is not None and net.meter.frames == 3
+    assert v.load_mean is not None and v.load_mean < 1e-200  # 1e300: a huge span, still a number

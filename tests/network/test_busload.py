@@ -138,6 +138,9 @@ def test_bad_options(tmp_path: Path, args: list[str], why: str) -> None:
         (b"(1.0) vcan0 12G#00\n", "expected a candump -L frame at line 1"),
         (b"(1.0) vcan0 123#00\n(1e9) vcan0 123#00\n", f"at most {MAX_INTERVALS:,} intervals"),
         (b"LOGG" + bytes(100), "expected a BLF frame"),
+        (b"(1.0) vcan0 123#00\n(nan) vcan0 123#00\n", "frame 2: expected a finite timestamp"),
+        (b"(1.0) vcan0 123#00\n(inf) vcan0 123#00\n", "frame 2: expected a finite timestamp"),
+        (b"(1.0) vcan0 123#00\n(1e300) vcan0 123#00\n", "intervals of 1000 ms"),
     ],
 )
 def test_bad_logs(tmp_path: Path, body: bytes, why: str) -> None:
