@@ -148,6 +148,7 @@ class BenchNetwork:
         self._t_bit = 1.0 / medium.bitrate
         self._load = QuantileSketch()
         self._load_max = 0.0
+        self._quiet: dict[str, tuple[WireFrame, LatencyHistogram]] = {}  # name -> template
         self._renamed: dict[int, tuple[WireFrame, WireFrame]] = {}  # a restbus template that
         # names a bench node as its sender -> its copy under "restbus:NAME"
 
@@ -156,8 +157,27 @@ class BenchNetwork:
         self._handlers[name] = handler
 
     def send(self, name: str, t: float, payload: object = None) -> None:
-        """Queue the bench's frame ``name`` at ``t`` (its sender's FIFO)."""
+        """Queue the bench's frame ``name`` at ``t`` (its sender's FIFO).  A frame nobody
+        handles (and without payload) goes as a quiet template: its latency is recorded by
+        the medium, and it is not handed back (the same bus, one round trip less)."""
         f = self.frames[name]
+        if payload is None and name not in self._handlers:
+            quiet = self._quiet.get(name)
+            if quiet is None:
+                template = WireFrame(
+                    t_queued=0.0,
+                    sender=f.sender,
+                    arbitration_id=f.arbitration_id,
+                    data=f.data,
+                    is_extended=f.is_extended,
+                    is_fd=f.is_fd,
+                    brs=f.brs,
+                )
+                lat = self._latency.setdefault(name, LatencyHistogram(self._t_bit))
+                quiet = self._quiet[name] = (template, lat)
+            now = self.medium.now
+            self.medium.submit_quiet(quiet[0], t if t >= now else now, quiet[1])
+            return
         self.medium.submit(
             WireFrame(
                 t_queued=max(t, self.medium.now),
@@ -201,7 +221,7 @@ class BenchNetwork:
                 if alias is None or alias[0] is not fr:
                     alias = renamed[id(fr)] = (fr, replace(fr, sender=f"restbus:{fr.sender}"))
                 fr = alias[1]
-            submit_quiet(fr, t if t >= now else now)
+            submit_quiet(fr, max(t, now))
 
     def pump(
         self,
@@ -249,7 +269,11 @@ class BenchNetwork:
     def summary(self) -> dict[str, object]:
         """The ``network`` block of metrics.json (docs/metrics.md)."""
         c = self.medium.counters
-        latency = {name: _summary(self._latency[name]) for name in sorted(self._latency)}
+        latency = {
+            name: _summary(self._latency[name])
+            for name in sorted(self._latency)
+            if self._latency[name].count  # a frame still queued at the end: none delivered
+        }
         if self.medium.quiet_latency.count:
             latency["restbus"] = _summary(self.medium.quiet_latency)
         windows = self._load.count

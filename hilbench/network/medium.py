@@ -112,10 +112,15 @@ class _Head:
     __slots__ = ("attempts", "frame", "info", "lost", "order", "quiet", "sender", "t_queued")
 
     def __init__(
-        self, frame: WireFrame, info: _Info, order: int, quiet: bool, t_queued: float
+        self,
+        frame: WireFrame,
+        info: _Info,
+        order: int,
+        quiet: LatencyHistogram | None,
+        t_queued: float,
     ) -> None:
         self.frame = frame
-        self.quiet = quiet
+        self.quiet = quiet  # where a quiet frame's latency goes; None: handed back
         self.t_queued = t_queued  # the frame's, or a quiet template's own instant
         self.sender = frame.sender
         self.info = info
@@ -162,8 +167,9 @@ class BusMedium:
         self.counters = MediumCounters()
         self.tec: dict[str, int] = {}
         self.rec: dict[str, int] = {}
-        # per sender: (frame, quiet, t_queued); a quiet template's t_queued is its own
-        self._queues: dict[str, deque[tuple[WireFrame, bool, float]]] = {}
+        # per sender: (frame, quiet histogram or None, t_queued); a template's t_queued is
+        # its own
+        self._queues: dict[str, deque[tuple[WireFrame, LatencyHistogram | None, float]]] = {}
         self._blocked: dict[str, float] = {}  # sender -> earliest next SOF (suspend, bus-off)
         self._future: list[tuple[float, int, _Head]] = []  # heads not yet ready, by time
         self._ready: list[tuple[int, int, _Head]] = []  # heads competing, by arbitration key
@@ -172,7 +178,6 @@ class BusMedium:
         self._inflight: _Head | None = None  # on the wire, good: SOF and EOF-end times
         self._inflight_start = 0.0
         self._inflight_end = 0.0
-        self.quiet_frames = 0
         self.quiet_latency = LatencyHistogram(1.0 / self.bitrate)
         self._info: dict[tuple[object, ...], _Info] = {}
         self._template_info: dict[int, tuple[WireFrame, _Info]] = {}  # id -> (template, info)
@@ -181,6 +186,12 @@ class BusMedium:
         self._win_busy = 0.0
         self._windows: list[float] = []
         self._t_bit = 1.0 / self.bitrate
+
+    @property
+    def quiet_frames(self) -> int:
+        """Quiet frames delivered that were not given a histogram of their own (the
+        background traffic): the count of :attr:`quiet_latency`."""
+        return self.quiet_latency.count
 
     # -- the caller's side ------------------------------------------------------------------
 
@@ -204,15 +215,22 @@ class BusMedium:
         if len(queue) >= self.max_queue:
             self.counters.queue_drops += 1
             return False
-        queue.append((frame, quiet, frame.t_queued))
+        hist = self.quiet_latency if quiet else None
+        queue.append((frame, hist, frame.t_queued))
         if len(queue) == 1:
-            self._push_head(frame, quiet, frame.t_queued)
+            self._push_head(frame, hist, frame.t_queued)
         return True
 
-    def submit_quiet(self, template: WireFrame, t_queued: float) -> bool:
+    def submit_quiet(
+        self, template: WireFrame, t_queued: float, latency: LatencyHistogram | None = None
+    ) -> bool:
         """:meth:`submit` of a quiet frame ``template`` queued at ``t_queued`` (its own
         ``t_queued`` ignored): the same as submitting a copy with that time, without making
-        the copy -- a periodic restbus offers one template per message, thousands of times."""
+        the copy -- a periodic restbus offers one template per message, thousands of times.
+
+        ``latency``: the histogram its latency goes to instead of :attr:`quiet_latency` (a
+        frame of the caller's own that nobody reacts to); such a frame is not counted in
+        :attr:`quiet_frames`."""
         if t_queued < self.now - 1e-12:
             raise ValueError(
                 f"frame 0x{template.arbitration_id:X} queued at {t_queued} s, "
@@ -226,9 +244,10 @@ class BusMedium:
         if len(queue) >= self.max_queue:
             self.counters.queue_drops += 1
             return False
-        queue.append((template, True, t_queued))
+        hist = self.quiet_latency if latency is None else latency
+        queue.append((template, hist, t_queued))
         if len(queue) == 1:
-            self._push_head(template, True, t_queued)
+            self._push_head(template, hist, t_queued)
         return True
 
     def next_delivery(self, until: float) -> Delivery | None:
@@ -246,10 +265,10 @@ class BusMedium:
                 self._inflight = None
                 self.now = max(self.now, t_end)
                 frame = inflight.frame
-                if not inflight.quiet:
+                hist = inflight.quiet
+                if hist is None:
                     return Delivery(frame, self._inflight_start, t_end, inflight.attempts)
-                self.quiet_frames += 1
-                self.quiet_latency.add(t_end - inflight.t_queued)
+                hist.add(t_end - inflight.t_queued)
                 continue
             if self._ready:
                 s = self._idle_at
@@ -290,8 +309,8 @@ class BusMedium:
 
     # -- the bus's side ---------------------------------------------------------------------
 
-    def _push_head(self, frame: WireFrame, quiet: bool, t_queued: float) -> None:
-        cached = self._template_info.get(id(frame)) if quiet else None
+    def _push_head(self, frame: WireFrame, quiet: LatencyHistogram | None, t_queued: float) -> None:
+        cached = self._template_info.get(id(frame)) if quiet is not None else None
         if cached is not None and cached[0] is frame:
             self._push(frame, cached[1], quiet, t_queued)
             return
@@ -307,13 +326,15 @@ class BusMedium:
         info = self._info.get(content)
         if info is None:
             info = self._frame_info(frame, content)
-        if quiet:  # a template comes again: its info by identity next time (bounded)
+        if quiet is not None:  # a template comes again: its info by identity next time (bounded)
             if len(self._template_info) > 1 << 12:
                 self._template_info.clear()
             self._template_info[id(frame)] = (frame, info)
         self._push(frame, info, quiet, t_queued)
 
-    def _push(self, frame: WireFrame, info: _Info, quiet: bool, t_queued: float) -> None:
+    def _push(
+        self, frame: WireFrame, info: _Info, quiet: LatencyHistogram | None, t_queued: float
+    ) -> None:
         head = _Head(frame, info, self._order, quiet, t_queued)
         self._order += 1
         ready_at = t_queued
@@ -365,10 +386,10 @@ class BusMedium:
             self._busy(s, end)
         self._idle_at = end
         t_end = s + eof
-        if head.quiet and t_end <= until:
+        hist = head.quiet
+        if hist is not None and t_end <= until:
             self.now = max(self.now, t_end)
-            self.quiet_frames += 1
-            self.quiet_latency.add(t_end - head.t_queued)
+            hist.add(t_end - head.t_queued)
         else:
             self._inflight = head
             self._inflight_start = s

@@ -15,6 +15,8 @@
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -33,20 +35,37 @@ def _error(path: Path, field: str, expected: str) -> ScenarioError:
     return ScenarioError(str(path), field, expected)
 
 
+#: Databases parsed in this process, by the sha-256 of their text (newest last): a timed
+#: ``hilbench sim`` resolves the bench's DBC twice (the check, then the run) and a sweep
+#: worker once per run; cantools takes ~20 ms to parse it, more than a short run's bus.
+_PARSED: OrderedDict[bytes, Any] = OrderedDict()
+_PARSED_MAX = 8
+
+
 def load_dbc(path: Path, field: str) -> Any:
     """The cantools database of ``path`` (bounded read, lenient), or a ScenarioError naming
-    the file and ``field``."""
+    the file and ``field``.  The same text gives the same database object (shared: read it,
+    never change it)."""
     import cantools
 
     try:
         text = read_text_input(path, "DBC file", DBC_MB)
     except InputError as exc:
         raise _error(path, field, str(exc).removeprefix(f"{path}: ")) from None
+    key = hashlib.sha256(text.encode("utf-8", "surrogatepass")).digest()
+    db = _PARSED.get(key)
+    if db is not None:
+        _PARSED.move_to_end(key)
+        return db
     try:
-        return cantools.database.load_string(text, database_format="dbc", strict=False)
+        db = cantools.database.load_string(text, database_format="dbc", strict=False)
     except Exception as exc:  # cantools raises a dozen types for junk; all mean "not a DBC"
         why = " ".join(str(exc).split())[:200]
         raise _error(path, field, f"expected a DBC file, got {why or type(exc).__name__}") from None
+    _PARSED[key] = db
+    while len(_PARSED) > _PARSED_MAX:
+        _PARSED.popitem(last=False)
+    return db
 
 
 def _payload(msg: Any, path: Path, field: str) -> bytes:

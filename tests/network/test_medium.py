@@ -314,3 +314,27 @@ def test_a_quiet_template_is_the_same_as_its_copies(seed: int) -> None:
     assert got[0] == got[1] and len(got[0]) > 30
     assert _state(pair[0]) == _state(pair[1])
     assert pair[0].quiet_frames > 500 and pair[0].counters.queue_drops > 0
+
+
+def test_a_quiet_frame_with_a_histogram_of_its_own_is_not_background() -> None:
+    """submit_quiet(template, t, hist): the bench's frames that nobody handles (VEH_*, GW_Diag,
+    heartbeats) record their latency in their own histogram, exactly as the loud delivery
+    would give it, and are not counted as restbus (quiet_frames)."""
+    from hilbench.network.latency import LatencyHistogram
+
+    loud, quiet = BusMedium(RATE), BusMedium(RATE)
+    own = LatencyHistogram(T_BIT)
+    bg = _frame(0.0, "rb", 0x100, data=DATA)
+    mine = _frame(0.0, "sbw", 0x120, data=DATA)
+    lat: list[float] = []
+    for k in range(50):
+        t = k * 1e-3
+        for m in (loud, quiet):
+            m.submit_quiet(bg, t)
+        loud.submit(WireFrame(t, mine.sender, mine.arbitration_id, mine.data))
+        quiet.submit_quiet(mine, t, own)
+        lat += [d.latency_s for d in loud.deliveries_until(t + 1e-3)]
+        assert quiet.deliveries_until(t + 1e-3) == []
+    assert len(lat) == own.count == 50 and own.max_s == max(lat)
+    assert quiet.quiet_frames == loud.quiet_frames == 50
+    assert _state(loud)[4] == _state(quiet)[4]  # the same bus: frames, waits, busy time
