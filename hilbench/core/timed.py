@@ -11,12 +11,14 @@ network, and the delay the VCU recovers (arrival or latch minus its send stamp) 
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 from hilbench.bus.codec import Codec
 from hilbench.bus.e2e import COUNTER_MODULO
-from hilbench.core.cores import Forward, GatewayCore, LatchEvent, SbwPlantCore, VcuCore
+from hilbench.core.cores import Forward, LatchEvent, SbwPlantCore
 from hilbench.core.network import (
     HEARTBEAT_EVERY,
     STATE_FRAMES,
@@ -31,7 +33,7 @@ from hilbench.network.plan import network_plan
 from hilbench.network.types import RestbusSource
 from hilbench.scenario import Scenario
 
-__all__ = ["TimedBench", "build_network"]
+__all__ = ["DrawnGateway", "PlantTimedBench", "TimedBench", "build_network"]
 
 
 def build_network(
@@ -58,11 +60,35 @@ def build_network(
     return BenchNetwork(medium, bench_frames(codec.database), restbus)
 
 
+class ReportSink(Protocol):
+    """Who reads the SBW's reports as the bus delivers them (the VCU core)."""
+
+    def on_arrival(self, report: ArrivalReport) -> None: ...
+
+    def on_latch(self, report: LatchReport) -> None: ...
+
+
+class _Decision(Protocol):
+    @property
+    def delay_s(self) -> float: ...
+
+
+class TimedGateway(Protocol):
+    """The gateway as the timed bus drives it (:class:`~hilbench.core.cores.GatewayCore`,
+    or :class:`DrawnGateway` in the plant node)."""
+
+    def decide(self, cmd: Command, received_s: float | None = None) -> _Decision | None: ...
+
+    def next_release(self) -> float | None: ...
+
+    def release_before(self, t: float) -> list[Forward]: ...
+
+
 class TimedBench:
     """The period of the simulation with the bench's frames on the timed bus."""
 
     def __init__(
-        self, net: BenchNetwork, vcu: VcuCore, gateway: GatewayCore, sbw: SbwPlantCore
+        self, net: BenchNetwork, vcu: ReportSink, gateway: TimedGateway, sbw: SbwPlantCore
     ) -> None:
         self.net = net
         self.vcu = vcu
@@ -81,6 +107,8 @@ class TimedBench:
             return
         now = d.t_delivered
         decision = self.gw.decide(payload, received_s=now)
+        if decision is None:  # a gateway that refused the command: nothing sent for it
+            return
         self._drawn[payload.seq] = decision.delay_s
         # a forward due at once goes before the diagnostic (forwarding is the gateway's job)
         for fwd in self.gw.release_before(now + 2 * TIME_TOL_S):
@@ -103,8 +131,8 @@ class TimedBench:
             self.vcu.on_arrival(payload)
 
     def _latch(self, d: Delivery, payload: object) -> None:
-        if isinstance(payload, LatchReport):
-            self.vcu.on_latch(payload)
+        if isinstance(payload, LatchEvent):
+            self.vcu.on_latch(payload.report)
 
     def take_drawn(self, seq: int) -> float | None:
         """The delay the gateway drew for command ``seq`` if it has reached the gateway
@@ -155,7 +183,100 @@ class TimedBench:
                 net.send("SBW_Arrival", s, a)
             net.send("SBW_Status", s)
             net.send("SBW_StatusEcho", s)
-            net.send("SBW_StatusMailbox", s, ev.report)
+            net.send("SBW_StatusMailbox", s, ev)
         self.pump(t1)
         sbw.integrate_to(t1)
         return events
+
+
+#: GW_Diag and VCU_TargetAngle carry the command's seq modulo this (hilbench.bus.messages).
+_WIRE_SEQ = 1 << 16
+
+
+class DrawnGateway:
+    """The gateway as the plant node's timed bus sees it (lockstep, docs/network.md): the
+    delay each command gets is the one the gateway node drew and announced in its GW_Diag
+    (:meth:`drawn`), and it runs from the command's arrival at the gateway, as the medium
+    delivers it (store and forward, as :class:`~hilbench.core.cores.GatewayCore` with a
+    ``received_s``).  A command the gateway refused (no GW_Diag) is not forwarded."""
+
+    def __init__(self) -> None:
+        self._draws: dict[int, float] = {}
+        self._queue: list[tuple[float, int, Forward]] = []
+        self._order = 0
+
+    def drawn(self, wire_seq: int, delay_s: float) -> None:
+        """The gateway announced ``delay_s`` for the command of wire seq ``wire_seq``."""
+        self._draws[wire_seq % _WIRE_SEQ] = delay_s
+        if len(self._draws) > 4096:  # bounded: draws whose command never came are dropped
+            for old in list(self._draws)[:2048]:
+                del self._draws[old]
+
+    def decide(self, cmd: Command, received_s: float | None = None) -> _Drawn | None:
+        d = self._draws.pop(cmd.seq % _WIRE_SEQ, None)
+        if d is None:
+            return None
+        start = cmd.sent_s if received_s is None else received_s
+        fwd = Forward(cmd=cmd, release_s=start + d, order=self._order)
+        heapq.heappush(self._queue, (fwd.release_s, self._order, fwd))
+        self._order += 1
+        return _Drawn(d)
+
+    def next_release(self) -> float | None:
+        return self._queue[0][0] if self._queue else None
+
+    def release_before(self, t: float) -> list[Forward]:
+        out = []
+        while self._queue and self._queue[0][0] < t - TIME_TOL_S:
+            out.append(heapq.heappop(self._queue)[2])
+        return out
+
+
+class _Drawn:
+    __slots__ = ("delay_s",)
+
+    def __init__(self, delay_s: float) -> None:
+        self.delay_s = delay_s
+
+
+class _Outbox:
+    """The SBW's reports in the order the bus delivers them to the VCU."""
+
+    def __init__(self) -> None:
+        self.items: list[ArrivalReport | LatchEvent] = []
+
+    def on_arrival(self, report: ArrivalReport) -> None:
+        self.items.append(report)
+
+    def on_latch(self, report: LatchReport) -> None:  # pragma: no cover - _latch overrides
+        raise AssertionError("the plant's timed bus hands over the whole latch event")
+
+
+class PlantTimedBench(TimedBench):
+    """The timed bus run by the plant node in a lockstep bench (docs/network.md, "The
+    lockstep bench on the timed bus").
+
+    The plant node is the clock master and has the last turn of each period, so it is the
+    one node that knows, by then, every frame of the period: its own, the VCU's command (read
+    off the bus) and the gateway's draw (its GW_Diag).  It runs the simulation's
+    :class:`TimedBench` on them with the real SBW core, the gateway's draws
+    (:class:`DrawnGateway`) and, in place of the VCU core, an outbox: the SBW's reports
+    leave the plant node, onto the host bus, only once the medium has delivered them
+    (:meth:`take_reports`), so the VCU reads each one at the first sample time after its
+    delivery, as the simulation's VCU does.
+    """
+
+    def __init__(self, net: BenchNetwork, sbw: SbwPlantCore) -> None:
+        self._outbox = _Outbox()
+        self.drawn_gateway = DrawnGateway()
+        super().__init__(net, self._outbox, self.drawn_gateway, sbw)
+
+    def _latch(self, d: Delivery, payload: object) -> None:
+        if isinstance(payload, LatchEvent):
+            self._outbox.items.append(payload)
+
+    def take_reports(self) -> list[ArrivalReport | LatchEvent]:
+        """The reports the medium delivered since the last call, in delivery order."""
+        out = self._outbox.items
+        self._outbox.items = []
+        return out

@@ -23,6 +23,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,6 +187,9 @@ class BusMedium:
         self._win_busy = 0.0
         self._windows: list[float] = []
         self._t_bit = 1.0 / self.bitrate
+        self.tap: Callable[[WireFrame, float], None] | None = None
+        """Called with every frame sent without error and its delivery time (the end of its
+        EOF), in bus order, as it starts: :class:`~hilbench.network.wirelog.WireLog`."""
 
     @property
     def quiet_frames(self) -> int:
@@ -379,6 +383,8 @@ class BusMedium:
         if errors and self._hit(head, s, bits, arb_bits, fast_bits):
             return
         end = s + wire
+        if self.tap is not None:
+            self.tap(head.frame, s + eof)
         if self._win_edge - self.window_s <= s and end <= self._win_edge:
             self._win_busy += wire  # inside the current load window
             self.counters.busy_s += wire

@@ -165,9 +165,12 @@ def finalize_run(
         vcu_stats=node_stats.get("vcu"),
     )
     nodes = {}
+    network = None
     for role, s in sorted(node_stats.items()):
         keep = dict(s)
         keep.pop("miss_records", None)  # attributed below; kept whole in node-ROLE.json
+        # the timed bus of a lockstep run is the plant node's (docs/network.md)
+        network = keep.pop("network", None) or network
         if not include_timing:
             keep.pop("costs_ms", None)
             keep.pop("release_error_ms", None)
@@ -190,6 +193,7 @@ def finalize_run(
             "nodes": nodes,
         },
         tau_recovery=d.tau_recovery,
+        network=network,
         external_vcu=external_report(out_dir / "bus.log", scn, codec=codec) if external else None,
         realtime=(
             realtime_section(node_stats, probe, calibration, scn)

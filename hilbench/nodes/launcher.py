@@ -106,18 +106,27 @@ def resolve_interface(
 
 
 def refuse_bus_timing(scn: Scenario, scenario_file: str | None = None) -> None:
-    """The bench's nodes do not model the network's own timing yet (docs/network.md): a run
-    with ``bus.timing`` is refused in one line (a ScenarioError naming ``scenario_file``,
-    else the scenario's name) rather than run silently without it."""
+    """What the bench's nodes do not model of the network's own timing (docs/network.md) is
+    refused in one line (a ScenarioError naming ``scenario_file``, else the scenario's name)
+    rather than run silently without it: ``bus.timing`` in realtime, and in lockstep beside
+    the gateway's fault injection (``faults``)."""
     if scn.bus.timing is None:
         return
-    mode = scn.clock.mode
-    raise ScenarioError(
-        scenario_file or f"scenario {scn.name}",
-        "bus.timing",
-        f"expected null for hilbench run: {mode} bus timing is not modelled by the bench's "
-        "nodes yet (use hilbench sim, which models it)",
-    )
+    where = scenario_file or f"scenario {scn.name}"
+    if scn.clock.mode != "lockstep":
+        raise ScenarioError(
+            where,
+            "bus.timing",
+            "expected null for a realtime hilbench run: realtime bus timing is not modelled "
+            "by the bench's nodes yet (use clock.mode: lockstep, or hilbench sim)",
+        )
+    if scn.faults.active:
+        raise ScenarioError(
+            where,
+            "bus.timing",
+            "expected null beside gateway faults in hilbench run: the lockstep bench's timed "
+            "bus does not carry injected faults yet (use hilbench sim, which models both)",
+        )
 
 
 def preflight(

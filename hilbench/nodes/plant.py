@@ -34,11 +34,14 @@ from hilbench.bus.messages import (
     SbwFault,
     SbwTargetAngle,
     TickPhase,
+    VcuTargetAngle,
 )
 from hilbench.core.build import build_sbw, max_steps, warm_up_sbw
 from hilbench.core.cores import LatchEvent
-from hilbench.delay.types import Command
+from hilbench.core.timed import PlantTimedBench, build_network
+from hilbench.delay.types import ArrivalReport, Command
 from hilbench.errors import NodeError
+from hilbench.network.wirelog import WireLog
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
 from hilbench.track.projection import RunProgress
@@ -52,7 +55,7 @@ class PlantNode(Node):
     """In lockstep the plant is the clock master: it starts when ``go`` is set."""
 
     node_id = NodeId.SBW
-    interest = ("CLK_Ack_GW", "GW_Diag", "SBW_TargetAngle")
+    interest: tuple[str, ...] = ("CLK_Ack_GW", "GW_Diag", "SBW_TargetAngle")
 
     def __init__(
         self,
@@ -62,11 +65,34 @@ class PlantNode(Node):
         go: threading.Event | None = None,
         progress: Any = None,
         base_dir: Path | None = None,
+        network_log: Path | None = None,
         **kw: Any,
     ) -> None:
+        lockstep = scenario.clock.mode == "lockstep"
+        timed = lockstep and scenario.bus.timing is not None
+        if timed:  # the timed bus reads the VCU's commands too (its turn's frames)
+            self.interest = (*PlantNode.interest, "VCU_TargetAngle")
         super().__init__(scenario, bus, **kw)
         self.base_dir = base_dir
         self.core, self.track, self.params = build_sbw(scenario, base_dir=base_dir)
+        self.timed: PlantTimedBench | None = None
+        self.wire_log: WireLog | None = None
+        """Lockstep with ``bus.timing``: the bus with timing of its own (docs/network.md)."""
+        if timed:
+            from hilbench.network.plan import check_network
+
+            net = build_network(
+                scenario, self.codec, check_network(scenario, base_dir), base_dir=base_dir
+            )
+            if net is not None:
+                self.timed = PlantTimedBench(net, self.core)
+                if network_log is not None:  # the modelled bus's own record
+                    self.wire_log = WireLog(network_log)
+                    net.medium.tap = self.wire_log
+        self._turn_commands: list[Command] = []
+        self.vcu_guards = StreamGuards()
+        self._vcu_seq_ref = 0
+        self._vcu_t_ref = 0.0
         self.n_max = max_steps(scenario, self.track)
         self._progress = RunProgress(self.track)  # the run's end: s_end on the path
         self.go = go if go is not None else threading.Event()
@@ -92,22 +118,42 @@ class PlantNode(Node):
         out["rejected_crc"] = crc
         out["rejected_counter"] = counter
         out["safe_reactions"] = safe
+        if self.timed is not None:
+            out["network"] = self.timed.net.summary()
         return out
 
     def finish(self) -> None:
         super().finish()
-        self.core.plant.close()
+        try:
+            self.core.plant.close()
+        finally:
+            if self.wire_log is not None:
+                self.wire_log.close()
 
     def handle(self, rx: Received) -> None:
         msg = rx.msg
         if isinstance(msg, GwDiag):
             if self.diag_guards.judge(msg):
+                if self.timed is not None:
+                    self.timed.drawn_gateway.drawn(msg.seq, msg.delay_s)
                 self._diag[msg.seq] = msg.delay_s
                 self._diag.move_to_end(msg.seq)
                 while len(self._diag) > _DIAG_HISTORY:
                     self._diag.popitem(last=False)
         elif isinstance(msg, SbwTargetAngle):
-            self._target(msg)
+            if self.timed is None:
+                self._target(msg)
+            elif msg.e2e is not None and not msg.e2e.crc_ok:
+                self._target(msg)  # counted as the SBW's rejection, as without timing
+        elif isinstance(msg, VcuTargetAngle) and self.timed is not None:
+            verdict = self.vcu_guards.check(msg)
+            self.vcu_guards.update(msg, verdict)
+            if verdict.accepted:
+                cmd = message_to_command(
+                    msg, seq_reference=self._vcu_seq_ref, time_reference_s=self._vcu_t_ref
+                )
+                self._vcu_seq_ref, self._vcu_t_ref = cmd.seq, cmd.sent_s
+                self._turn_commands.append(cmd)
 
     def _target(self, msg: SbwTargetAngle) -> None:
         if msg.e2e is not None and not msg.e2e.crc_ok:
@@ -127,10 +173,32 @@ class PlantNode(Node):
         for ev in events:
             for a in ev.arrivals:
                 self.send(arrival_to_message(a))
-            for m in latch_to_messages(
-                ev.latch, crc_fault=ev.crc_fault, counter_fault=ev.counter_fault
-            ):
-                self.send(m)
+            self._send_latch(ev)
+        self._send_faults()
+
+    def _send_latch(self, ev: LatchEvent) -> None:
+        faults = {"crc_fault": ev.crc_fault, "counter_fault": ev.counter_fault}
+        for m in latch_to_messages(ev.latch, **faults):
+            self.send(m)
+
+    def _timed_turn(self, k: int, t1: float) -> None:
+        """Lockstep on the timed bus: the turn's commands onto the medium, the SBW's cycles
+        to ``t1``, and the reports the medium has delivered by ``t1`` onto the host bus (the
+        rest follow in the turn in which they are delivered)."""
+        timed = self.timed
+        assert timed is not None
+        for cmd in self._turn_commands:
+            timed.command(k, cmd, k * self.scn.ts_s)
+        self._turn_commands.clear()
+        timed.advance(t1)
+        for item in timed.take_reports():
+            if isinstance(item, ArrivalReport):
+                self.send(arrival_to_message(item))
+            else:
+                self._send_latch(item)
+        self._send_faults()
+
+    def _send_faults(self) -> None:
         state = self.core.fault_state()
         if state != self._faults_sent:
             self._faults_sent = state
@@ -214,6 +282,8 @@ class PlantNode(Node):
         k = 0
         try:
             while not self._done(k):
+                if self.timed is not None:
+                    self.timed.begin(k, k * ts, (k + 1) * ts)
                 if k % HEARTBEAT_EVERY == 0:
                     self.heartbeat()
                 self._publish_state(k)
@@ -223,7 +293,10 @@ class PlantNode(Node):
                     self.handle,
                     f"CLK_Ack {k} from the gateway",
                 )
-                self._report(self.core.advance((k + 1) * ts))
+                if self.timed is None:
+                    self._report(self.core.advance((k + 1) * ts))
+                else:
+                    self._timed_turn(k, (k + 1) * ts)
                 k += 1
                 self.periods = k
                 if self.progress is not None:

@@ -181,7 +181,7 @@ def make_node(
     if role == "gateway":
         return GatewayNode(scn, bus, base_dir=base_dir, **kw)
     if role == "plant":
-        return PlantNode(scn, bus, base_dir=base_dir, **kw)
+        return PlantNode(scn, bus, base_dir=base_dir, network_log=out_dir / "network.log", **kw)
     return Recorder(scn, bus, path=out_dir / "bus.log", channel_name=channel_name, **kw)
 
 

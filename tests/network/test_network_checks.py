@@ -3,6 +3,7 @@ the command line and nothing written (docs/network.md, "Checks")."""
 
 from __future__ import annotations
 
+import json
 import re
 import struct
 import zlib
@@ -286,25 +287,36 @@ def test_cli_sim_builds_the_restbus_once(tmp_path: Path, monkeypatch: pytest.Mon
     assert (out / "metrics.json").exists()
 
 
-@pytest.mark.parametrize("mode", ["realtime", "lockstep"])
-def test_run_refuses_bus_timing_it_does_not_model(tmp_path: Path, mode: str) -> None:
-    """``hilbench run`` with ``bus.timing`` would run without it: refused in one line naming
-    the field, exit 2, nothing written; the library's preflight refuses it too."""
+@pytest.mark.parametrize(
+    ("sets", "why"),
+    [
+        ({"clock.mode": "realtime"}, "realtime bus timing is not modelled"),
+        ({"faults.loss": {"p": 0.1}}, "does not carry injected faults yet"),
+    ],
+)
+def test_run_refuses_bus_timing_it_does_not_model(
+    tmp_path: Path, sets: dict[str, object], why: str
+) -> None:
+    """``hilbench run`` with ``bus.timing`` where the bench's nodes do not model it (realtime;
+    lockstep beside gateway faults) would run without it: refused in one line naming the
+    field, exit 2, nothing written; the library's preflight refuses it too."""
     from hilbench.nodes.launcher import preflight
 
     path = write(tmp_path, TIMED)
     before = sorted(p.name for p in tmp_path.iterdir())
     out = tmp_path / "out"
     args = ["run", str(path), "-i", "virtual", "--out", str(out), "--quiet"]
-    res = CliRunner().invoke(app, [*args, "--set", f"clock.mode={mode}"])
+    for key, value in sets.items():
+        args += ["--set", f"{key}={json.dumps(value)}"]
+    res = CliRunner().invoke(app, args)
     assert res.exit_code == 2, res.output
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1, res.output
     assert lines[0].startswith(f"error: {path}: bus.timing: expected null"), lines[0]
-    assert f"{mode} bus timing is not modelled" in lines[0]
+    assert why in lines[0]
     assert "hilbench sim" in lines[0]
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
-    scn = load_scenario(path, overrides={"clock.mode": mode})
+    scn = load_scenario(path, overrides=sets)
     with pytest.raises(ScenarioError, match=r"bus\.timing: expected null"):
         preflight(scn, "virtual", "vcan0", tmp_path)
