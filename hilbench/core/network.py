@@ -28,7 +28,7 @@ their bit count constant (within the stuffing bound of the real bytes).
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -149,6 +149,8 @@ class BenchNetwork:
         self._load = QuantileSketch()
         self._load_max = 0.0
         self._quiet: dict[str, tuple[WireFrame, LatencyHistogram]] = {}  # name -> template
+        self._sends_as_bench: dict[int, bool] = {}  # periodic source -> a sender is a bench
+        # node's name (its frames go under "restbus:NAME"); the sources live as long as self
         self._renamed: dict[int, tuple[WireFrame, WireFrame]] = {}  # a restbus template that
         # names a bench node as its sender -> its copy under "restbus:NAME"
 
@@ -211,17 +213,27 @@ class BenchNetwork:
 
     def _offer_periodic(self, src: PeriodicSource, t_end: float) -> None:
         """:meth:`offer_until` of one periodic source, the same frames at the same times."""
-        medium = self.medium
-        submit_quiet, now = medium.submit_quiet, medium.now
+        bench = self._sends_as_bench.get(id(src))
+        if bench is None:
+            bench = any(m.frame.sender in BENCH_NODES for m in src.messages)
+            self._sends_as_bench[id(src)] = bench
+        if not bench:
+            self.medium.submit_quiet_many(src.timed_until(t_end))
+            return
         renamed = self._renamed
-        for t, template in src.timed_until(t_end):
-            fr = template
-            if fr.sender in BENCH_NODES:
-                alias = renamed.get(id(fr))
-                if alias is None or alias[0] is not fr:
-                    alias = renamed[id(fr)] = (fr, replace(fr, sender=f"restbus:{fr.sender}"))
-                fr = alias[1]
-            submit_quiet(fr, max(t, now))
+
+        def aliased() -> Iterator[tuple[float, WireFrame]]:
+            for t, template in src.timed_until(t_end):
+                if template.sender not in BENCH_NODES:
+                    yield t, template
+                    continue
+                alias = renamed.get(id(template))
+                if alias is None or alias[0] is not template:
+                    alias = (template, replace(template, sender=f"restbus:{template.sender}"))
+                    renamed[id(template)] = alias
+                yield t, alias[1]
+
+        self.medium.submit_quiet_many(aliased())
 
     def pump(
         self,

@@ -26,7 +26,8 @@ class LatencyHistogram:
             k = self.cap + ((k - self.cap) >> 6 << 6)
         self.bins[k] = self.bins.get(k, 0) + 1
         self.count += 1
-        self.max_s = max(self.max_s, latency_s)
+        if latency_s > self.max_s:
+            self.max_s = latency_s
 
     def quantile(self, q: float) -> float | None:
         """The order statistic of rank floor(q (n - 1)), as its bin's upper edge (s)."""

@@ -23,7 +23,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -254,6 +254,31 @@ class BusMedium:
             self._push_head(template, hist, t_queued)
         return True
 
+    def submit_quiet_many(self, items: Iterable[tuple[float, WireFrame]]) -> int:
+        """:meth:`submit_quiet` of each (t_queued, template) in turn, into
+        :attr:`quiet_latency` (a time before the medium's is taken as its time); the number
+        dropped on full queues.  One call for a restbus source's frames of a period: the
+        same queues and order as one :meth:`submit_quiet` per frame, without the calls."""
+        queues, hist, max_queue = self._queues, self.quiet_latency, self.max_queue
+        push_head = self._push_head
+        dropped = 0
+        for t_item, template in items:
+            t = t_item if t_item > self.now else self.now
+            sender = template.sender
+            queue = queues.get(sender)
+            if queue is None:
+                queue = queues[sender] = deque()
+                self.tec.setdefault(sender, 0)
+                self.rec.setdefault(sender, 0)
+            if len(queue) >= max_queue:
+                dropped += 1
+                continue
+            queue.append((template, hist, t))
+            if len(queue) == 1:
+                push_head(template, hist, t)
+        self.counters.queue_drops += dropped
+        return dropped
+
     def next_delivery(self, until: float) -> Delivery | None:
         """The next frame delivered at or before ``until``, or None (then :attr:`now` = until).
 
@@ -267,7 +292,8 @@ class BusMedium:
                 if t_end > until:
                     break
                 self._inflight = None
-                self.now = max(self.now, t_end)
+                if t_end > self.now:
+                    self.now = t_end
                 frame = inflight.frame
                 hist = inflight.quiet
                 if hist is None:
@@ -278,13 +304,15 @@ class BusMedium:
                 s = self._idle_at
             elif self._future:
                 s = self._future[0][0]
-                s = max(s, self._idle_at)
+                if self._idle_at > s:
+                    s = self._idle_at
             else:
                 break
             if s >= until:
                 break
             self._arbitrate(s, until)
-        self.now = max(self.now, until)
+        if until > self.now:
+            self.now = until
         return None
 
     def deliveries_until(self, until: float) -> list[Delivery]:
@@ -315,8 +343,14 @@ class BusMedium:
 
     def _push_head(self, frame: WireFrame, quiet: LatencyHistogram | None, t_queued: float) -> None:
         cached = self._template_info.get(id(frame)) if quiet is not None else None
-        if cached is not None and cached[0] is frame:
-            self._push(frame, cached[1], quiet, t_queued)
+        if cached is not None and cached[0] is frame:  # _push, inline: once per restbus frame
+            head = _Head(frame, cached[1], self._order, quiet, t_queued)
+            self._order += 1
+            if self._blocked:
+                blocked = self._blocked.get(frame.sender, 0.0)
+                if blocked > t_queued:
+                    t_queued = blocked
+            heapq.heappush(self._future, (t_queued, head.order, head))
             return
         content = (
             frame.arbitration_id,
@@ -394,7 +428,8 @@ class BusMedium:
         t_end = s + eof
         hist = head.quiet
         if hist is not None and t_end <= until:
-            self.now = max(self.now, t_end)
+            if t_end > self.now:
+                self.now = t_end
             hist.add(t_end - head.t_queued)
         else:
             self._inflight = head
