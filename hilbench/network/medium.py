@@ -24,7 +24,6 @@ import heapq
 import math
 from collections import deque
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,7 +34,7 @@ from hilbench.network.framelen import (
     wire_bits,
 )
 from hilbench.network.latency import LatencyHistogram
-from hilbench.network.types import WireFrame
+from hilbench.network.types import Delivery, MediumCounters, WireFrame, arbitration_key
 
 __all__ = [
     "BUS_OFF_RECOVERY_BITS",
@@ -58,50 +57,6 @@ _ERROR_PASSIVE = 128  # a counter above 127
 _BUS_OFF = 256  # TEC above 255
 # Fixed bits after an FD frame's CRC delimiter (ACK slot, ACK delimiter, EOF, intermission)
 _FD_TAIL = 12
-
-
-def arbitration_key(frame: WireFrame) -> int:
-    """The frame's arbitration field as an int: the lower key wins (dominant 0 beats 1).
-
-    Bits in wire order: ID-A (11), RTR of a base frame or SRR (1) of an extended one, IDE,
-    ID-B (18), RTR of an extended frame.  A base frame beats an extended one with the same
-    11-bit prefix; a data frame beats a remote frame of the same identifier (FD frames send a
-    dominant RRS where RTR stands).
-    """
-    rtr = 1 if frame.is_remote else 0
-    if frame.is_extended:
-        ident = frame.arbitration_id
-        return ((((ident >> 18) << 2 | 0b11) << 18 | (ident & 0x3FFFF)) << 1) | rtr
-    return (frame.arbitration_id << 2 | rtr << 1) << 19
-
-
-@dataclass(frozen=True, slots=True)
-class Delivery:
-    """A frame that reached its receivers: when it started (SOF of the good attempt) and ended
-    (end of EOF), and how many attempts it took (1 + retransmissions)."""
-
-    frame: WireFrame
-    t_start: float
-    t_delivered: float
-    attempts: int
-
-    @property
-    def latency_s(self) -> float:
-        """Queueing + arbitration wait + wire time (s)."""
-        return self.t_delivered - self.frame.t_queued
-
-
-@dataclass
-class MediumCounters:
-    """What the bus did: frames delivered, error frames, frames that lost at least one
-    arbitration, frames dropped at a full queue, bus-off events."""
-
-    frames: int = 0
-    error_frames: int = 0
-    arbitration_waits: int = 0
-    queue_drops: int = 0
-    bus_off: int = 0
-    busy_s: float = 0.0
 
 
 _Info = tuple[int, float, float, int, int, int]
@@ -189,7 +144,7 @@ class BusMedium:
         self._t_bit = 1.0 / self.bitrate
         self.tap: Callable[[WireFrame, float], None] | None = None
         """Called with every frame sent without error and its delivery time (the end of its
-        EOF), in bus order, as it starts: :class:`~hilbench.network.wirelog.WireLog`."""
+        EOF), in bus order, as it starts: :class:`~hilbench.core.wirelog.WireLog`."""
 
     @property
     def quiet_frames(self) -> int:

@@ -39,9 +39,9 @@ from hilbench.bus.messages import (
 from hilbench.core.build import build_sbw, max_steps, warm_up_sbw
 from hilbench.core.cores import LatchEvent
 from hilbench.core.timed import PlantTimedBench, build_network
+from hilbench.core.wirelog import WireLog
 from hilbench.delay.types import ArrivalReport, Command
 from hilbench.errors import NodeError
-from hilbench.network.wirelog import WireLog
 from hilbench.nodes.base import HEARTBEAT_EVERY, Node, Received, clock_frame
 from hilbench.scenario.model import Scenario
 from hilbench.track.projection import RunProgress
