@@ -138,3 +138,17 @@ def test_two_timed_lockstep_runs_give_the_same_bytes(bench_dir: Path) -> None:
         assert (a.out_dir / name).read_bytes() == (b.out_dir / name).read_bytes(), name
     c = _bench_run(bench_dir, "virtual", 3)  # another seed: another bus
     assert (c.out_dir / "network.log").read_bytes() != (a.out_dir / "network.log").read_bytes()
+
+
+@pytest.mark.slow
+def test_replay_of_a_timed_run_decodes_its_host_bus(bench_dir: Path, tmp_path: Path) -> None:
+    b = _bench_run(bench_dir, "virtual", 1)
+    out = tmp_path / "replay"
+    res = CliRunner().invoke(app, ["replay", str(b.out_dir / "bus.log"), "-o", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    assert (out / "trace.csv").read_bytes() == (b.out_dir / "trace.csv").read_bytes()
+    run = json.loads((b.out_dir / "metrics.json").read_text())
+    rep = json.loads((out / "metrics.json").read_text())
+    assert "network" in run and "network" not in rep  # the medium is not in a candump log
+    for key in ("tracking_error_m", "yaw_rate_error_rad_s", "samples", "tau_recovery"):
+        assert rep[key] == run[key], key
