@@ -28,7 +28,12 @@ __all__ = ["GRAPH_GRID_M", "Circle", "GraphCurve", "PointSpline", "as_path", "gr
 GRAPH_GRID_M = 0.05
 """Grid step in x of a y(x) track's arc-length table, m."""
 SPLINE_GRID_M = 0.05
-"""Largest grid step in chord length of a spline's arc-length table, m."""
+"""Largest grid step in chord length of a spline's arc-length table, m (paths up to
+``SPLINE_GRID_M * SPLINE_GRID_MAX`` = 52 km long)."""
+SPLINE_GRID_MAX = 1 << 20
+"""Most intervals of a spline's arc-length table: a longer path gets a coarser grid (its
+chord length / this), so memory stays bounded (~130 MiB of table, ~400 MiB at the peak of the
+build) however long a path a user gives."""
 
 
 class GraphCurve:
@@ -151,7 +156,8 @@ class PointSpline:
         else:
             self._sx = make_smoothing_spline(u, pts[:, 0], lam=smoothing)
             self._sy = make_smoothing_spline(u, pts[:, 1], lam=smoothing)
-        sub = np.maximum(1, np.ceil(chord / SPLINE_GRID_M)).astype(int)
+        step = max(SPLINE_GRID_M, float(u[-1]) / SPLINE_GRID_MAX)
+        sub = np.maximum(1, np.ceil(chord / step)).astype(int)
         grid = np.concatenate(
             [np.linspace(u[i], u[i + 1], sub[i] + 1)[:-1] for i in range(chord.size)] + [u[-1:]]
         )

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import cantools
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -44,3 +45,15 @@ def test_near_every_boundary_both_sides_agree(k: int, frac: float) -> None:
     boundary = k * SECTION_X_RESOLUTION_M
     x = boundary + frac * SECTION_X_RESOLUTION_M
     assert (section_x(x) < boundary) == (_bus_x(x) < boundary)
+
+
+def test_in_process_edge_cases_run_under_a_memory_cap() -> None:
+    import resource
+
+    from tests.conftest import EDGE_HEADROOM_MB, _address_space
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    assert soft != resource.RLIM_INFINITY
+    assert soft <= _address_space() + (EDGE_HEADROOM_MB << 20)
+    with pytest.raises(MemoryError):
+        bytearray(2 * EDGE_HEADROOM_MB << 20)  # what a zip bomb or a huge trace would take

@@ -30,6 +30,10 @@ GAP_M = 0.01
 #: A lane narrower than this (m) inside the chosen range has ended there.
 MIN_WIDTH_M = 0.01
 _S_TOL = 1e-6
+MAX_ROAD_M = 1.0e6
+"""Longest plan view read, m (1000 km): the checks and the arc-length table sample a road
+every metre or finer, so a longer one (a 1e9 m line in a 300-byte file) would need tens of
+GiB; no drive of the bench comes near it."""
 
 
 def read_opendrive_lane(
@@ -127,6 +131,12 @@ def _plan_view(doc: XmlFile, road: ElementTree.Element, where: str) -> list[Elem
         length = doc.number(g, gw, "length")
         if length <= 0.0:
             doc.fail(f"{gw}@length", f"expected a length > 0 (m), got {length!r}")
+        if s + length > MAX_ROAD_M:
+            doc.fail(
+                f"{gw}@length",
+                f"expected a road of at most {MAX_ROAD_M / 1e3:g} km (s + length), "
+                f"got s {s:.9g} + length {length:.9g} m",
+            )
         kids = list(g)
         if len(kids) != 1:
             doc.fail(
