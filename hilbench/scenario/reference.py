@@ -260,6 +260,91 @@ How to write a scenario: [scenario.md](scenario.md); the machine-readable form:
 """
 
 
+#: Every wall-clock limit a bench run has left (docs/bench.md, "Wall-clock limits that
+#: remain"): (limit, the field that sets it, what it bounds).  Defaults come from the model
+#: (a scenario field) or from the constant named (a CLI option).
+_LIMITS = (
+    (
+        "start-up of all nodes",
+        "`hilbench run --ready-timeout`",
+        "until every node said READY, while they make progress",
+    ),
+    (
+        "no progress",
+        "`bus.stall_s`",
+        "a starting node whose CPU time stands still; a run in which no frame is logged and no "
+        "node runs; a node that does not end after the plant's STOP; the recorder's drain when "
+        "a sender outside the bench never falls silent",
+    ),
+    (
+        "stop grace",
+        "`bus.stop_grace_s`",
+        "after a stop request, a node that neither runs nor uses CPU is killed",
+    ),
+    (
+        "external VCU, start",
+        "`bus.external_start_s`",
+        "the plant's wait, before START, for the external VCU's first HB_VCU or VCU_TargetAngle",
+    ),
+    (
+        "external VCU, per tick",
+        "`bus.external_timeout_s`",
+        "lockstep: the gateway's wait for the external VCU's CLK_Ack_VCU of one tick, from the "
+        "plant's CLK_Tick SAMPLE",
+    ),
+    (
+        "hung controller step",
+        "`controller.guard.hang_s`",
+        "a plugin step that does not return (sim and bench; null: no watchdog)",
+    ),
+    (
+        "slow controller step",
+        "`controller.guard.budget_ts`",
+        "a plugin step over budget is counted and replaced (CPU time by default, "
+        "`controller.guard.clock`: not the host's load)",
+    ),
+)
+
+
+#: hilbench.nodes.readiness.READY_TIMEOUT_S and hilbench.nodes.recorder.DRAIN_QUIET_S (the
+#: scenario layer does not import the nodes; a test holds them equal)
+READY_TIMEOUT_S = 600.0
+DRAIN_QUIET_S = 0.2
+
+
+def _limits_section(blocks: list[Block]) -> list[str]:
+    defaults = {r.path: r.default for b in blocks for r in b.rows}
+    out = [
+        "",
+        '<a id="wall-clock-limits"></a>',
+        "",
+        "## Wall-clock limits",
+        "",
+        "Every wall-clock limit a bench run has left, its default and the field that raises it "
+        '(each error names its field; why each exists: [bench.md](bench.md), "Wall-clock '
+        "limits that remain\"). A realtime run's deadlines (`clock.dilation`) are the "
+        "experiment itself, counted, never a reason to fail.",
+        "",
+        "| limit | default | set with | what it bounds |",
+        "| --- | --- | --- | --- |",
+    ]
+    for limit, field, what in _LIMITS:
+        if field.startswith("`hilbench run"):
+            default = f"`{READY_TIMEOUT_S:g}` s"
+        else:
+            unit = " Ts" if field.endswith("_ts`") else " s"
+            default = defaults[field] + unit
+        out.append(f"| {limit} | {default} | {field} | {what} |")
+    out += [
+        "",
+        "Two waits have no field, being no limit on the host's speed: a node process stopped "
+        "(state `T`, SIGSTOP) for 1 s is reported as hung (load never stops a process), and "
+        f"the recorder ends its drain once the bus has been quiet for {DRAIN_QUIET_S:g} s "
+        "*after* every node process has ended (nothing of the bench can come later).",
+    ]
+    return out
+
+
 def render_scenario_reference(model: type[BaseModel] = Scenario) -> str:
     """The Markdown text of ``docs/scenario-reference.md``."""
     blocks = collect_blocks(model)
@@ -276,6 +361,7 @@ def render_scenario_reference(model: type[BaseModel] = Scenario) -> str:
         label = b.path or "top level"
         count = f"{len(b.rows)} field" + ("" if len(b.rows) == 1 else "s")
         out.append(f"* [`{label}`](#{b.anchor}) ({b.model.__name__}, {count})")
+    out.append("* [Wall-clock limits](#wall-clock-limits): every one a bench run has left")
     for b in blocks:
         out += ["", f'<a id="{b.anchor}"></a>', ""]
         out.append(f"## `{b.path}` ({b.model.__name__})" if b.path else "## Top level (Scenario)")
@@ -291,4 +377,5 @@ def render_scenario_reference(model: type[BaseModel] = Scenario) -> str:
         for r in b.rows:
             cells = (r.path, r.type, r.unit, r.default, r.range, r.description)
             out.append("| " + " | ".join(cells) + " |")
+    out += _limits_section(blocks)
     return "\n".join(out) + "\n"

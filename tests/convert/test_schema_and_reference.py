@@ -111,3 +111,26 @@ def test_schema_metrics_prints_the_run_metrics_schema(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["schema", "--metrics", "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert out.read_text() == metrics_schema_text()
+
+
+def test_reference_lists_every_wall_clock_limit_with_the_code_s_defaults() -> None:
+    from hilbench.nodes import readiness, recorder
+    from hilbench.scenario import reference
+
+    assert reference.READY_TIMEOUT_S == readiness.READY_TIMEOUT_S
+    assert reference.DRAIN_QUIET_S == recorder.DRAIN_QUIET_S
+    text = render_scenario_reference()
+    section = text.split("## Wall-clock limits", 1)[1]
+    bus = Scenario().bus
+    guard = ControllerConfig().guard
+    for field, default in (
+        ("bus.stall_s", bus.stall_s),
+        ("bus.stop_grace_s", bus.stop_grace_s),
+        ("bus.external_start_s", bus.external_start_s),
+        ("bus.external_timeout_s", bus.external_timeout_s),
+        ("controller.guard.hang_s", guard.hang_s),
+        ("controller.guard.budget_ts", guard.budget_ts),
+    ):
+        row = next(line for line in section.splitlines() if f"`{field}`" in line)
+        assert f"`{default}`" in row, (field, row)
+    assert "`hilbench run --ready-timeout`" in section and "`600` s" in section

@@ -1,7 +1,7 @@
-"""A realtime start costs nothing: every shipped scenario, a few seconds of it on udp-netns
-(dilation 4)
-(and the paper's on real vcan0 in the VM tier), starts with no safe reaction, no rejected
-frame, no held state and no bench overrun in metrics.json.
+"""A realtime start costs nothing: every shipped scenario (the real roads included), a few
+seconds of it on udp-netns (dilation 4) (and the paper's on real vcan0 in the VM tier),
+starts with no safe reaction, no rejected frame, no held state and no bench overrun in
+metrics.json.
 
 The plant, the gateway and the VCU warm up before READY (hilbench.core.build.warm_up_*):
 without that, the plant's first period on udp-netns came 225 ms late (the compiled plant
@@ -23,7 +23,8 @@ from hilbench.nodes import run_bench
 from hilbench.scenario import load_scenario
 from tests.helpers import PAPER, SCENARIOS, needs_netns
 
-SHIPPED = sorted(SCENARIOS.glob("*.yaml"))
+#: every scenario the product ships: the top level and the real roads
+SHIPPED = sorted(SCENARIOS.glob("*.yaml")) + sorted((SCENARIOS / "roads").glob("*.yaml"))
 
 
 def start_costs(m: dict[str, Any]) -> dict[str, object]:
@@ -54,7 +55,10 @@ def realtime_run(
 
 
 def test_every_shipped_scenario_is_covered() -> None:
-    assert len(SHIPPED) >= 9 and PAPER in SHIPPED
+    assert len(SHIPPED) >= 14 and PAPER in SHIPPED
+    # every YAML under scenarios/ but the sweep specs (scenarios/sweeps: not scenarios)
+    shipped = {p for p in SCENARIOS.rglob("*.yaml") if "sweeps" not in p.parts}
+    assert set(SHIPPED) == shipped
 
 
 @pytest.mark.slow
