@@ -6,9 +6,9 @@
 2. MPC and UM-AMPC without delay track each road within 5 cm mean at 40, 60 and 80 km/h
    wherever the road's curvature allows the speed: v^2 max|k| of the whole path within the
    soft limit 0.9 mu g (mu of the scenario; the same margin as the followable DLC track).
-   Each road is driven on a window that holds its tightest curvature (the CPU bound: about
-   45,000 periods in all); the excluded pairs are asserted too, so the table in docs/roads.md
-   cannot drift from what the test computes.
+   Each road is driven whole, to its end (the velodrome one lap: about 141,000 periods in
+   all); the excluded pairs are asserted too, so the table in docs/roads.md cannot drift
+   from what the test computes.
 """
 
 from __future__ import annotations
@@ -29,14 +29,9 @@ SPEEDS_KMH = (40.0, 60.0, 80.0)
 G = 9.81
 MARGIN = 0.9
 
-# the window driven at each speed: it holds the road's largest |curvature| (checked below)
-WINDOWS: dict[str, dict[str, object]] = {
-    "a9": {"track.lanelets": [452, 462, 474]},  # 397 m of the route's 6 lanelets
-    "circle": {},  # the whole circle (310 m)
-    "curves": {"track.s_end": 500.0},  # lines, clothoids and the R 98.5 m arc
-    "e6mini": {"track.s_start": 800.0, "track.s_end": 1000.0},
-    "velodrome": {"track.successors": 0, "track.s_start": 400.0, "track.s_end": 1000.0},
-}
+# the whole road at each speed (the velodrome one lap: the road itself, the scenario drives two)
+WHOLE: dict[str, dict[str, object]] = {road: {} for road in ROADS}
+WHOLE["velodrome"] = {"track.successors": 0}
 # what the rule below gives (documented in docs/roads.md): the circle's lane centre (R 49.3 m)
 # would need 10.0 m/s^2 at 80 km/h
 EXCLUDED = {("circle", 80.0)}
@@ -68,13 +63,6 @@ def test_the_excluded_pairs_are_those_the_curvature_rules_out() -> None:
     assert not ok and a_y == pytest.approx(10.02, abs=0.02) and limit == pytest.approx(7.50, 0.01)
 
 
-@pytest.mark.parametrize("road", ROADS)
-def test_each_window_holds_its_roads_tightest_curvature(road: str) -> None:
-    # at least 97 % of it (A9's spline through three lanelets' vertices bends 4 % more at
-    # its end than the six-lanelet route's: a harder window, not an easier one)
-    assert _max_curvature(road, WINDOWS[road]) >= 0.97 * _max_curvature(road)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("road", ROADS)
 def test_shipped_road_scenario_driven_to_its_end(road: str) -> None:
@@ -103,13 +91,18 @@ CASES = [
 @pytest.mark.parametrize(("road", "kmh", "kind"), CASES)
 def test_road_tracked_within_5_cm_without_delay(road: str, kmh: float, kind: str) -> None:
     overrides = {
-        **WINDOWS[road],
+        **WHOLE[road],
         "speed_kmh": kmh,
         "controller": {"kind": kind},
         "delay": {"kind": "none"},
     }
-    m = simulate(_scenario(road, overrides)).metrics
+    scn = _scenario(road, overrides)
+    m = simulate(scn).metrics
     assert m["complete"] is True
+    path = make_track(scn.track, speed_mps=scn.vx_mps, mu=scn.vehicle.mu)
+    periods = (path.s_end - path.s_start) / scn.vx_mps / scn.ts_s
+    assert m["samples"] == pytest.approx(periods, abs=3)  # the whole road, to its end
     e = m["tracking_error_m"]
     assert isinstance(e, dict)
     assert math.isfinite(e["mean"]) and e["mean"] < 0.05, (road, kmh, kind, e)
+    print(f"ROAD {road} {kmh:g} {kind} mean {e['mean'] * 100:.2f} cm peak {e['peak'] * 100:.2f} cm")
