@@ -105,10 +105,10 @@ def test_sim_plugin_exit_on_import_is_a_failed_run(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("jobs", ["1", "2"])
-@pytest.mark.parametrize("at", ["import", "factory", "step"])
+@pytest.mark.parametrize("at", ["import", "factory", "reset", "step", "float"])
 def test_compare_plugin_exit_is_a_failed_run(tmp_path: Path, at: str, jobs: str) -> None:
     spec = "tests.plugins.exit_on_import:factory" if at == "import" else EDGE
-    params = "" if at == "import" else f"{{at: {at}}}"
+    params = {"import": "", "float": "{what: float_exits}"}.get(at, f"{{at: {at}}}")
     path = write_scenario(tmp_path, kind="stanley", plugin=None, params=params, fast=True)
     res = hilbench_cli(
         "compare", path, "--controllers", f"plugin:{spec}", "--distributions", "gaussian",
