@@ -181,3 +181,55 @@ def test_lane_renumbered_by_its_successor_link(tmp_path: Path) -> None:
 
     with pytest.raises(RoadError, match="ends at s 50"):
         read_opendrive_lane(write(tmp_path, plain))
+
+
+@pytest.mark.parametrize("lid", [-2, -1, 1])
+def test_cubic_offset_and_widths_on_a_straight_are_their_closed_form(
+    tmp_path: Path, lid: int
+) -> None:
+    # on a reference line along +x, the centre of lane -2 is y = o(x) - w1(x) - w2(x) / 2
+    # (o the laneOffset, w the lane widths, each a cubic of s = x): every point the path
+    # gives lies on that curve, and the path's own length is the curve's arc length
+    o = (0.3, 0.004, -2e-5, 4e-8)
+    w1 = (3.5, -0.002, 1e-5, -1e-8)
+    w2 = (3.0, 0.003, -1.5e-5, 2e-8)
+    w3 = (3.2, 0.001, 0.0, 0.0)
+
+    def rec(tag: str, c: tuple[float, ...]) -> str:
+        return f'<{tag} s="0" a="{c[0]!r}" b="{c[1]!r}" c="{c[2]!r}" d="{c[3]!r}"/>'
+
+    def width(c: tuple[float, ...]) -> str:
+        return rec("width", c).replace('s="0"', 'sOffset="0"')
+
+    length = 200.0
+    text = road_xml(
+        [geometry(0.0, 0.0, 0.0, 0.0, length, "<line/>")],
+        sections=[
+            section(left=lane(1, width(w3)), right=lane(-2, width(w2)) + lane(-1, width(w1)))
+        ],
+        lane_offset=rec("laneOffset", o),
+    )
+    c = read_opendrive_lane(write(tmp_path, text), lane=lid)
+
+    def cubic(cf: tuple[float, ...], s: np.ndarray) -> np.ndarray:
+        return cf[0] + cf[1] * s + cf[2] * s**2 + cf[3] * s**3
+
+    def centre(x: np.ndarray) -> np.ndarray:
+        if lid == -1:
+            return cubic(o, x) - cubic(w1, x) / 2
+        if lid == -2:
+            return cubic(o, x) - cubic(w1, x) - cubic(w2, x) / 2
+        return cubic(o, x) + cubic(w3, x) / 2
+
+    u = np.linspace(c.s0, c.s1, 2001)
+    x, y, _, _ = c.evaluate(u)
+    if lid > 0:  # a left lane is driven against s: from x = length back to 0
+        assert x[0] == pytest.approx(length, abs=MM) and x[-1] == pytest.approx(0.0, abs=MM)
+    else:
+        assert x[0] == pytest.approx(0.0, abs=MM) and x[-1] == pytest.approx(length, abs=MM)
+    assert np.max(np.abs(y - centre(x))) < MM
+    # the arc length of the closed form y(x), by dense quadrature
+    xs = np.linspace(0.0, length, 200_001)
+    dy = np.gradient(centre(xs), xs)
+    arc = float(np.trapezoid(np.hypot(1.0, dy), xs))
+    assert c.s1 - c.s0 == pytest.approx(arc, abs=MM)
