@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -211,10 +212,10 @@ def test_cubic_offset_and_widths_on_a_straight_are_their_closed_form(
     )
     c = read_opendrive_lane(write(tmp_path, text), lane=lid)
 
-    def cubic(cf: tuple[float, ...], s: np.ndarray) -> np.ndarray:
+    def cubic(cf: tuple[float, ...], s: Any) -> Any:
         return cf[0] + cf[1] * s + cf[2] * s**2 + cf[3] * s**3
 
-    def centre(x: np.ndarray) -> np.ndarray:
+    def centre(x: Any) -> Any:
         if lid == -1:
             return cubic(o, x) - cubic(w1, x) / 2
         if lid == -2:
