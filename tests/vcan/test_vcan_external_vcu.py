@@ -64,6 +64,12 @@ def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Pa
     assert m["complete"] is True
     ext = m["external_vcu"]
     assert ext["mode"] == "realtime" and ext["samples"] >= 70
-    assert ext["missed"] >= ext["samples"] // 10 - 2
+    # the example dropped every tenth answer and the bench counted misses.  Not one miss per
+    # drop: one command answers every sample still open within Ts x dilation of its own log
+    # stamp (hilbench/nodes/external.py), so when the plant's frame of sample k left late (a
+    # vCPU stall of the loaded host) and the next came on time, the answer to k + 1 answers k
+    # too (CI of d383dd5: 4 misses for 7 drops)
+    assert got["counts"]["dropped"] >= ext["samples"] // 10 - 2
+    assert ext["missed"] >= 1
     assert ext["answered"] + ext["missed"] == ext["samples"]
     assert ext["answered"] >= ext["samples"] // 2
