@@ -68,7 +68,7 @@ def test_vcan0_realtime_external_vcu_completes_with_misses_reported(tmp_path: Pa
     # drop: one command answers every sample still open within Ts x dilation of its own log
     # stamp (hilbench/nodes/external.py), so when the plant's frame of sample k left late (a
     # vCPU stall of the loaded host) and the next came on time, the answer to k + 1 answers k
-    # too (CI of d383dd5: 4 misses for 7 drops)
+    # too (CI of d383dd5: 4 misses counted, 5 wanted)
     assert got["counts"]["dropped"] >= ext["samples"] // 10 - 2
     assert ext["missed"] >= 1
     assert ext["answered"] + ext["missed"] == ext["samples"]
