@@ -30,6 +30,7 @@ from hilbench.vehicle.state import VehicleState
 __all__ = [
     "TARGET_ANGLE_LIMIT_RAD",
     "Forward",
+    "ForwardQueue",
     "GatewayCore",
     "GatewayDecision",
     "LatchEvent",
@@ -130,6 +131,42 @@ class Forward:
         return self.plan.corrupted
 
 
+class ForwardQueue:
+    """Forwards waiting for their release time, ties in the order queued (the gateway's store
+    and forward; also :class:`hilbench.core.timed.DrawnGateway`)."""
+
+    def __init__(self) -> None:
+        self._queue: list[tuple[float, int, Forward]] = []
+        self._order = 0
+
+    def push(self, cmd: Command, release_s: float, plan: CopyPlan | None = None) -> Forward:
+        """Queue ``cmd`` for ``release_s``; the forward queued."""
+        fwd = Forward(
+            cmd=cmd,
+            release_s=release_s,
+            order=self._order,
+            plan=CopyPlan() if plan is None else plan,
+        )
+        heapq.heappush(self._queue, (release_s, self._order, fwd))
+        self._order += 1
+        return fwd
+
+    def next_release(self) -> float | None:
+        """Release time of the next queued frame (None: queue empty)."""
+        return self._queue[0][0] if self._queue else None
+
+    def release_before(self, t: float) -> list[Forward]:
+        """Pop every queued frame released before ``t`` (minus the time tolerance), in order."""
+        out = []
+        while self._queue and self._queue[0][0] < t - TIME_TOL_S:
+            out.append(heapq.heappop(self._queue)[2])
+        return out
+
+    def pop_due(self) -> Forward:
+        """Pop the next queued frame (realtime: its release time has come)."""
+        return heapq.heappop(self._queue)[2]
+
+
 @dataclass(frozen=True, slots=True)
 class GatewayDecision:
     """What the gateway did with one command: the delay applied and the faults injected."""
@@ -155,8 +192,7 @@ class GatewayCore:
         self._rng = rng
         self.injector = injector
         self.drawn: list[float] = []
-        self._queue: list[tuple[float, int, Forward]] = []
-        self._order = 0
+        self._forwards = ForwardQueue()
 
     @property
     def injected(self) -> dict[str, int]:
@@ -187,28 +223,20 @@ class GatewayCore:
             plan = self.injector.plan(start, d)
             d, faults, copies = plan.delay_s, plan.faults, plan.copies
         release = start + d
-        forwards = []
-        for c in copies:
-            fwd = Forward(cmd=cmd, release_s=release, order=self._order, plan=c)
-            heapq.heappush(self._queue, (release, self._order, fwd))
-            forwards.append(fwd)
-            self._order += 1
-        return GatewayDecision(cmd, release, d, faults, tuple(forwards))
+        forwards = tuple(self._forwards.push(cmd, release, c) for c in copies)
+        return GatewayDecision(cmd, release, d, faults, forwards)
 
     def next_release(self) -> float | None:
         """Release time of the next queued frame (None: queue empty)."""
-        return self._queue[0][0] if self._queue else None
+        return self._forwards.next_release()
 
     def release_before(self, t: float) -> list[Forward]:
         """Pop every queued frame released before ``t`` (minus the time tolerance), in order."""
-        out = []
-        while self._queue and self._queue[0][0] < t - TIME_TOL_S:
-            out.append(heapq.heappop(self._queue)[2])
-        return out
+        return self._forwards.release_before(t)
 
     def pop_due(self) -> Forward:
         """Pop the next queued frame (realtime: its release time has come)."""
-        return heapq.heappop(self._queue)[2]
+        return self._forwards.pop_due()
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,14 +11,13 @@ network, and the delay the VCU recovers (arrival or latch minus its send stamp) 
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
 from hilbench.bus.codec import Codec
 from hilbench.bus.e2e import COUNTER_MODULO
-from hilbench.core.cores import Forward, LatchEvent, SbwPlantCore
+from hilbench.core.cores import Forward, ForwardQueue, LatchEvent, SbwPlantCore
 from hilbench.core.network import (
     HEARTBEAT_EVERY,
     STATE_FRAMES,
@@ -193,7 +192,7 @@ class TimedBench:
 _WIRE_SEQ = 1 << 16
 
 
-class DrawnGateway:
+class DrawnGateway(ForwardQueue):
     """The gateway as the plant node's timed bus sees it (lockstep, docs/network.md): the
     delay each command gets is the one the gateway node drew and announced in its GW_Diag
     (:meth:`drawn`), and it runs from the command's arrival at the gateway, as the medium
@@ -201,9 +200,8 @@ class DrawnGateway:
     ``received_s``).  A command the gateway refused (no GW_Diag) is not forwarded."""
 
     def __init__(self) -> None:
+        super().__init__()
         self._draws: dict[int, float] = {}
-        self._queue: list[tuple[float, int, Forward]] = []
-        self._order = 0
 
     def drawn(self, wire_seq: int, delay_s: float) -> None:
         """The gateway announced ``delay_s`` for the command of wire seq ``wire_seq``."""
@@ -217,19 +215,8 @@ class DrawnGateway:
         if d is None:
             return None
         start = cmd.sent_s if received_s is None else received_s
-        fwd = Forward(cmd=cmd, release_s=start + d, order=self._order)
-        heapq.heappush(self._queue, (fwd.release_s, self._order, fwd))
-        self._order += 1
+        self.push(cmd, start + d)
         return _Drawn(d)
-
-    def next_release(self) -> float | None:
-        return self._queue[0][0] if self._queue else None
-
-    def release_before(self, t: float) -> list[Forward]:
-        out = []
-        while self._queue and self._queue[0][0] < t - TIME_TOL_S:
-            out.append(heapq.heappop(self._queue)[2])
-        return out
 
 
 class _Drawn:
