@@ -79,6 +79,19 @@ class BenchFrame:
     is_fd: bool = False
     brs: bool = False
 
+    def wire(self, t_queued: float, tag: object = None) -> WireFrame:
+        """This message as the medium's frame, queued at ``t_queued``."""
+        return WireFrame(
+            t_queued=t_queued,
+            sender=self.sender,
+            arbitration_id=self.arbitration_id,
+            data=self.data,
+            is_extended=self.is_extended,
+            is_fd=self.is_fd,
+            brs=self.brs,
+            tag=tag,
+        )
+
 
 def _filler(name: str, length: int) -> bytes:
     digest = hashlib.sha256(name.encode()).digest()
@@ -166,32 +179,14 @@ class BenchNetwork:
         if payload is None and name not in self._handlers:
             quiet = self._quiet.get(name)
             if quiet is None:
-                template = WireFrame(
-                    t_queued=0.0,
-                    sender=f.sender,
-                    arbitration_id=f.arbitration_id,
-                    data=f.data,
-                    is_extended=f.is_extended,
-                    is_fd=f.is_fd,
-                    brs=f.brs,
-                )
+                template = f.wire(0.0)
                 lat = self._latency.setdefault(name, LatencyHistogram(self._t_bit))
                 quiet = self._quiet[name] = (template, lat)
             now = self.medium.now
             self.medium.submit_quiet(quiet[0], t if t >= now else now, quiet[1])
             return
-        self.medium.submit(
-            WireFrame(
-                t_queued=max(t, self.medium.now),
-                sender=f.sender,
-                arbitration_id=f.arbitration_id,
-                data=f.data,
-                is_extended=f.is_extended,
-                is_fd=f.is_fd,
-                brs=f.brs,
-                tag=(name, payload),  # every frame handed back is the bench's
-            )
-        )
+        # every frame handed back is the bench's: tag = (name, payload)
+        self.medium.submit(f.wire(max(t, self.medium.now), (name, payload)))
 
     def offer_until(self, t_end: float) -> None:
         """Queue every restbus frame up to ``t_end`` (quiet: counted, not handed back)."""
