@@ -204,7 +204,8 @@ def run(
         rt = res.metrics.get("realtime")
         if isinstance(rt, dict):
             console.print(realtime_line(rt), highlight=False)
-        console.print(f"run directory: [bold]{out_dir}[/] (bus.log, trace.csv, metrics.json)")
+        files = "bus.log, network.log" if (out_dir / "network.log").exists() else "bus.log"
+        console.print(f"run directory: [bold]{out_dir}[/] ({files}, trace.csv, metrics.json)")
 
 
 def _bus_label(res: object) -> str:
