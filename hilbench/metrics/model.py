@@ -156,6 +156,20 @@ class LatencySummary(_Block):
     max: float | None
 
 
+class RelayMetrics(_Block):
+    """A realtime run's relay (docs/network.md, "The realtime bench on the timed bus"): the
+    frames the nodes handed it and it put on the host bus, host-bus sends it retried on a full
+    transmit queue, its thread's scheduling, how late each frame went out against its
+    delivery time (ms; what the host's scheduling adds) and what stopped it, if anything."""
+
+    frames_in: int
+    frames_out: int
+    send_retries: int
+    sched: str
+    late_ms: LatencySummary
+    error: str | None
+
+
 class NetworkMetrics(_Block):
     """The bus with timing of its own (docs/network.md): its rates, the load over fixed
     windows of ``window_ms``, what crossed it and each message's latency (the restbus's
@@ -174,6 +188,7 @@ class NetworkMetrics(_Block):
     queue_drops: int
     bus_off: int
     latency_ms: dict[str, LatencySummary]
+    relay: RelayMetrics | None = None
 
 
 class TauRecovery(_Block):

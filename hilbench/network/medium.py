@@ -161,24 +161,7 @@ class BusMedium:
         handed back: it is counted in :attr:`quiet_frames` and its latency in
         :attr:`quiet_latency`, which spares the caller one round trip per frame.
         """
-        if frame.t_queued < self.now - 1e-12:
-            raise ValueError(
-                f"frame 0x{frame.arbitration_id:X} queued at {frame.t_queued} s, "
-                f"before the medium's time {self.now} s"
-            )
-        queue = self._queues.get(frame.sender)
-        if queue is None:
-            queue = self._queues[frame.sender] = deque()
-            self.tec.setdefault(frame.sender, 0)
-            self.rec.setdefault(frame.sender, 0)
-        if len(queue) >= self.max_queue:
-            self.counters.queue_drops += 1
-            return False
-        hist = self.quiet_latency if quiet else None
-        queue.append((frame, hist, frame.t_queued))
-        if len(queue) == 1:
-            self._push_head(frame, hist, frame.t_queued)
-        return True
+        return self._enqueue(frame, self.quiet_latency if quiet else None, frame.t_queued)
 
     def submit_quiet(
         self, template: WireFrame, t_queued: float, latency: LatencyHistogram | None = None
@@ -190,23 +173,26 @@ class BusMedium:
         ``latency``: the histogram its latency goes to instead of :attr:`quiet_latency` (a
         frame of the caller's own that nobody reacts to); such a frame is not counted in
         :attr:`quiet_frames`."""
+        hist = self.quiet_latency if latency is None else latency
+        return self._enqueue(template, hist, t_queued)
+
+    def _enqueue(self, frame: WireFrame, hist: LatencyHistogram | None, t_queued: float) -> bool:
         if t_queued < self.now - 1e-12:
             raise ValueError(
-                f"frame 0x{template.arbitration_id:X} queued at {t_queued} s, "
+                f"frame 0x{frame.arbitration_id:X} queued at {t_queued} s, "
                 f"before the medium's time {self.now} s"
             )
-        queue = self._queues.get(template.sender)
+        queue = self._queues.get(frame.sender)
         if queue is None:
-            queue = self._queues[template.sender] = deque()
-            self.tec.setdefault(template.sender, 0)
-            self.rec.setdefault(template.sender, 0)
+            queue = self._queues[frame.sender] = deque()
+            self.tec.setdefault(frame.sender, 0)
+            self.rec.setdefault(frame.sender, 0)
         if len(queue) >= self.max_queue:
             self.counters.queue_drops += 1
             return False
-        hist = self.quiet_latency if latency is None else latency
-        queue.append((template, hist, t_queued))
+        queue.append((frame, hist, t_queued))
         if len(queue) == 1:
-            self._push_head(template, hist, t_queued)
+            self._push_head(frame, hist, t_queued)
         return True
 
     def submit_quiet_many(self, items: Iterable[tuple[float, WireFrame]]) -> int:
@@ -269,6 +255,16 @@ class BusMedium:
         if until > self.now:
             self.now = until
         return None
+
+    def next_event(self) -> float | None:
+        """When the bus next does something: the end of the frame on the wire, else the next
+        start of frame (None: nothing queued)."""
+        if self._inflight is not None:
+            return self._inflight_end
+        if self._ready or not self._future:
+            return self._idle_at if self._ready else None
+        s = self._future[0][0]
+        return s if s > self._idle_at else self._idle_at
 
     def deliveries_until(self, until: float) -> list[Delivery]:
         """Every delivery up to ``until`` when the caller does not react to any of them."""

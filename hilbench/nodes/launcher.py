@@ -108,18 +108,21 @@ def resolve_interface(
 def refuse_bus_timing(scn: Scenario, scenario_file: str | None = None) -> None:
     """What the bench's nodes do not model of the network's own timing (docs/network.md) is
     refused in one line (a ScenarioError naming ``scenario_file``, else the scenario's name)
-    rather than run silently without it: ``bus.timing`` in realtime, and in lockstep beside
-    the gateway's fault injection (``faults``)."""
+    rather than run silently without it: ``bus.timing`` beside an external node in realtime
+    (its frames do not pass the relay), and in lockstep beside the gateway's fault injection
+    (``faults``)."""
     if scn.bus.timing is None:
         return
     where = scenario_file or f"scenario {scn.name}"
     if scn.clock.mode != "lockstep":
-        raise ScenarioError(
-            where,
-            "bus.timing",
-            "expected null for a realtime hilbench run: realtime bus timing is not modelled "
-            "by the bench's nodes yet (use clock.mode: lockstep, or hilbench sim)",
-        )
+        if scn.bus.external:
+            raise ScenarioError(
+                where,
+                "bus.timing",
+                "expected null beside bus.external in a realtime run: an external node's "
+                "frames reach the host bus directly, not through the bench's timed bus",
+            )
+        return  # the relay (nodes.relay) carries the realtime bench's frames, faults too
     if scn.faults.active:
         raise ScenarioError(
             where,
@@ -141,6 +144,11 @@ def preflight(
     hardware = is_python_can_interface(iface)
     if iface not in INTERFACES and not hardware:
         open_python_can(iface, channel, {})  # raises the one line naming what is expected
+    if hardware and scn.bus.timing is not None:
+        raise ConfigError(
+            f"bus.timing: interface {iface} is a real bus with timing of its own; "
+            "expected null (bus.timing models the bus on virtual, socketcan and udp-netns)"
+        )
     if hardware and scn.clock.mode == "lockstep":
         raise ConfigError(
             f"clock.mode lockstep: interface {iface} is a real bus, and a real ECU cannot "
@@ -372,6 +380,7 @@ def _run_threads(
                 out_dir=out_dir,
                 base_dir=base_dir,
                 channel_name="vcan0",
+                relay_host=lambda: open_bus("virtual", chan),
                 stop=stops[role],
                 on_ready=ready[role].set,
                 **extra,
@@ -432,6 +441,7 @@ def _run_threads(
         left = _stop_threads(threads, stops, outcome, scn)
         for role, exc in errors.items():
             outcome.fail(f"{role} failed: {exc}")
+        recorder.end_relay_tap()  # a realtime timed bus: its last frames, before the counts
         if recorder.tap_error is not None:
             outcome.fail(f"recorder failed: {recorder.tap_error}")
         # a snapshot: a node thread that could not be stopped must not move the counts

@@ -48,8 +48,11 @@ from hilbench.bus.messages import (
     VehStamp,
 )
 from hilbench.bus.wrap import unwrap_s
+from hilbench.errors import NodeError
 from hilbench.nodes.base import Node, Received, stop_on_sigterm
+from hilbench.nodes.relay import RELAY_PRIORITY, BusRelay
 from hilbench.scenario.model import Scenario
+from hilbench.settings import settings
 
 __all__ = ["Recorder"]
 
@@ -92,9 +95,13 @@ class Recorder(Node):
         path: Path,
         channel_name: str = "vcan0",
         until: threading.Event | None = None,
+        relay: BusRelay | None = None,
         **kw: Any,
     ) -> None:
         super().__init__(scenario, bus, **kw)
+        self.relay = relay
+        """A realtime run on the timed bus: the relay this process runs (nodes.relay); it
+        starts before READY and has delivered everything before the log is drained."""
         self.until = until
         """Set by the launcher once every other node has ended (None: end at the STOP)."""
         self.rcvbuf = _enlarge_rcvbuf(bus)
@@ -143,6 +150,8 @@ class Recorder(Node):
         if set_tap is None:
             raise TypeError(f"recorder: {type(self.bus).__name__} has no tap (in-process only)")
         set_tap(self._on_tap)
+        if self.relay is not None:
+            self.relay.start()
         self.ready()
 
     def _on_tap(self, frame: can.Message) -> None:
@@ -157,12 +166,33 @@ class Recorder(Node):
         out = super().report_stats()
         if self.rcvbuf is not None:
             out["rcvbuf_bytes"] = self.rcvbuf  # as the kernel reports it (twice the grant)
+        if self.relay is not None:
+            out["network"] = self.relay.summary()
         return out
 
+    def _close_relay(self) -> None:
+        """Let the relay deliver what it holds, then end it (a relay that failed fails the
+        recorder: its error is the run's)."""
+        if self.relay is None:
+            return
+        self.relay.close()
+        if self.relay.error is not None:
+            raise NodeError(f"recorder: the bus-timing relay failed: {self.relay.error}")
+
     def finish_tap(self) -> None:
-        """Stop logging and close the log (after the nodes have stopped)."""
+        """Stop logging and close the log (after the nodes have stopped and the relay has
+        delivered what it held)."""
+        self.end_relay_tap()
         self.bus.set_tap(None)  # type: ignore[attr-defined]
         self.writer.stop()
+
+    def end_relay_tap(self) -> None:
+        """Tap mode: the relay delivers what it holds and ends (once the nodes have stopped,
+        before their counts are taken); a failed relay is the recorder's :attr:`tap_error`."""
+        try:
+            self._close_relay()
+        except NodeError as exc:
+            self.tap_error = self.tap_error or exc
 
     # -- thread / process mode ----------------------------------------------------------------
     def run(self) -> None:
@@ -170,6 +200,9 @@ class Recorder(Node):
             self._run()
 
     def _run(self) -> None:
+        if self.relay is not None:
+            rt = self.scn.clock.mode == "realtime" and settings().rt != "off"
+            self.relay.start(RELAY_PRIORITY if rt else None)
         self.ready()
         until = self.until
         try:
@@ -184,6 +217,15 @@ class Recorder(Node):
                 if stop and until is None:
                     break
             # after STOP (or a stop): what the nodes sent before they noticed is still queued
+            # (first in the relay, on a timed bus: its deliveries are read while it empties)
+            if self.relay is not None:
+                closing = threading.Thread(target=self.relay.close, daemon=True)
+                closing.start()
+                while closing.is_alive():
+                    rx = self.recv(0.01)
+                    if rx is not None:
+                        self._write(rx)
+                self._close_relay()
             self._drain()
         finally:
             self.writer.stop()

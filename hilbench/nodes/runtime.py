@@ -17,6 +17,7 @@ import json
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
 
@@ -29,6 +30,7 @@ from hilbench.nodes.context import ROLES
 from hilbench.nodes.gateway import GatewayNode
 from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.recorder import Recorder
+from hilbench.nodes.relay import build_relay, relay_wanted, relayed
 from hilbench.nodes.vcu import VcuNode
 from hilbench.realtime.sched import set_timer_slack, take_fifo
 from hilbench.scenario import Scenario
@@ -170,12 +172,22 @@ def make_node(
     out_dir: Path,
     base_dir: Path | None,
     channel_name: str,
+    relay_host: Callable[[], Any] | None = None,
     **kw: Any,
 ) -> Node:
-    """The node object of ``role`` on an open ``bus`` (codec on the scenario's DBC)."""
+    """The node object of ``role`` on an open ``bus`` (codec on the scenario's DBC).
+
+    A realtime run with ``bus.timing`` (nodes.relay): the VCU, gateway and plant send through
+    the run's relay, which the recorder runs on a host bus of its own that ``relay_host``
+    opens."""
     if role not in ROLES:
         raise ConfigError(f"role: expected one of {', '.join(ROLES)}, got {role!r}")
     kw.setdefault("codec", build_codec(scn, base_dir=base_dir))
+    if relay_wanted(scn):  # realtime on the timed bus: the medium in the recorder's process
+        if role != "recorder":
+            bus = relayed(bus, role, kw["codec"], out_dir)
+        elif relay_host is not None:
+            kw["relay"] = build_relay(scn, kw["codec"], relay_host(), out_dir, base_dir)
     if role == "vcu":
         return VcuNode(scn, bus, out_dir=out_dir, **kw)
     if role == "gateway":
@@ -215,6 +227,7 @@ def open_node(
             out_dir=out_dir,
             base_dir=base_dir,
             channel_name=channel,
+            relay_host=lambda: open_bus(interface, channel),
             on_ready=lambda: say("READY", role),
             **extra,
         )

@@ -290,15 +290,19 @@ def test_cli_sim_builds_the_restbus_once(tmp_path: Path, monkeypatch: pytest.Mon
 @pytest.mark.parametrize(
     ("sets", "why"),
     [
-        ({"clock.mode": "realtime"}, "realtime bus timing is not modelled"),
-        ({"faults.loss": {"p": 0.1}}, "does not carry injected faults yet"),
+        (
+            {"clock.mode": "realtime", "bus.external": ["vcu"]},
+            "an external node's frames reach the host bus directly",
+        ),
+        ({"faults.loss": {"p": 0.1}}, "does not carry injected faults yet (use hilbench sim"),
     ],
 )
 def test_run_refuses_bus_timing_it_does_not_model(
     tmp_path: Path, sets: dict[str, object], why: str
 ) -> None:
-    """``hilbench run`` with ``bus.timing`` where the bench's nodes do not model it (realtime;
-    lockstep beside gateway faults) would run without it: refused in one line naming the
+    """``hilbench run`` with ``bus.timing`` where the bench's nodes do not model it (an
+    external node in realtime; lockstep beside gateway faults) would run without it: refused
+    in one line naming the
     field, exit 2, nothing written; the library's preflight refuses it too."""
     from hilbench.nodes.launcher import preflight
 
@@ -314,7 +318,6 @@ def test_run_refuses_bus_timing_it_does_not_model(
     assert len(lines) == 1, res.output
     assert lines[0].startswith(f"error: {path}: bus.timing: expected null"), lines[0]
     assert why in lines[0]
-    assert "hilbench sim" in lines[0]
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     scn = load_scenario(path, overrides=sets)

@@ -1,0 +1,144 @@
+"""The realtime bench on a bus with timing of its own (docs/network.md, "The realtime bench on
+the timed bus"): the nodes' frames pass the relay, which holds each for its queueing,
+arbitration and wire time and puts it, with the restbus, on the host bus at its delivery time.
+So bus.log is the medium's record: ``hilbench busload`` of it measures the load the run
+reports, and every command reaches the SBW no sooner than its frames' wire time allows."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+from hilbench.bus.codec import Codec
+from hilbench.cli.app import app
+from hilbench.network.framelen import wire_time
+from hilbench.network.types import WireFrame
+from hilbench.nodes import BenchResult, run_bench
+from hilbench.scenario import load_scenario
+from tests.helpers import PAPER, interfaces
+
+#: A slow bus (250 kbit/s, no bit-rate switch: the bench's own frames are ~45 % of it, the
+#: 12-byte command ~0.6 ms on the wire), a 30 % restbus and bit errors, no injected delay:
+#: whatever delay the commands meet is the bus's.
+BITRATE = 250_000
+TIMED: dict[str, Any] = {
+    "clock": {"mode": "realtime"},
+    "duration_s": 3.0,
+    "delay": {"kind": "none"},
+    "bus": {
+        "timing": {"bitrate": BITRATE, "data_bitrate": BITRATE, "bit_error_rate": 1e-4},
+        "restbus": [{"kind": "load", "load": 0.3}],
+    },
+}
+
+#: The same run on the bench's untimed bus: the delay the bench's own handling adds (the
+#: controller's computation after the sample, the nodes' receive and send).
+UNTIMED: dict[str, Any] = {k: v for k, v in TIMED.items() if k != "bus"}
+
+_runs: dict[tuple[str, bool], BenchResult] = {}
+
+
+def _run(base: Path, interface: str, timed: bool = True) -> BenchResult:
+    key = (interface, timed)
+    if key not in _runs:
+        _runs[key] = run_bench(
+            load_scenario(PAPER, overrides=TIMED if timed else UNTIMED),
+            out_dir=base / f"rt-{'timed' if timed else 'untimed'}-{interface}",
+            base_dir=PAPER.parent,
+            interface=interface,
+            include_timing=True,
+            ready_timeout_s=600.0,
+        )
+    return _runs[key]
+
+
+def _delays(res: BenchResult) -> list[float]:
+    """Each applied command's arrival at the SBW minus its send stamp (s), sorted."""
+    with (res.out_dir / "trace.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    return sorted(
+        float(r["applied_arrived"]) - float(r["applied_sent"])
+        for r in rows
+        if r["applied_arrived"] and r["applied_sent"]
+    )
+
+
+def _log_ids(path: Path) -> list[int]:
+    out = []
+    for line in path.read_text().splitlines():
+        ident = line.split()[2].split("#")[0]
+        out.append(int(ident, 16))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", interfaces(socketcan=True))
+def test_bus_log_is_the_medium_record_and_busload_measures_its_load(
+    bench_dir: Path, interface: str
+) -> None:
+    res = _run(bench_dir, interface)
+    m = res.metrics
+    assert m["complete"] is True
+    net = m["network"]
+    assert isinstance(net, dict)
+    relay = net["relay"]
+    assert relay["error"] is None
+    # every frame the medium carried went onto the host bus, once
+    assert relay["frames_out"] == net["frames"]
+    assert relay["frames_in"] + net["restbus_frames"] == net["frames"]
+    ids = _log_ids(res.out_dir / "bus.log")
+    db = Codec().database
+    clock_ids = {m.frame_id for m in db.messages if m.name.startswith("CLK_")}
+    bench_ids = {m.frame_id for m in db.messages}
+    clock_lines = sum(1 for i in ids if i in clock_ids)
+    assert 2 <= clock_lines <= 8  # START, STOP and their acknowledgements: not on the medium
+    assert len(ids) == net["frames"] + clock_lines
+    assert sum(1 for i in ids if i not in bench_ids) == net["restbus_frames"] > 500
+    assert net["error_frames"] > 0
+    # hilbench busload of bus.log: the run's own load within 2 %
+    out = CliRunner().invoke(
+        app,
+        [
+            "busload",
+            str(res.out_dir / "bus.log"),
+            "--bitrate",
+            str(BITRATE),
+            "--data-bitrate",
+            str(BITRATE),
+            "--json",
+        ],
+    )
+    assert out.exit_code == 0, out.output
+    measured = json.loads(out.output)["load_mean"]
+    reported = net["load"]["mean"]
+    assert 0.5 < reported < 0.95
+    assert abs(measured - reported) <= 0.02 * reported, (measured, reported)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", interfaces(socketcan=True))
+def test_every_command_meets_the_bus_delay(bench_dir: Path, interface: str) -> None:
+    res = _run(bench_dir, interface)
+    base = _run(bench_dir, interface, timed=False)
+    delays, untimed = _delays(res), _delays(base)
+    assert len(delays) > 50 and len(untimed) > 50
+    db = Codec().database
+    cmd = db.get_message_by_name("VCU_TargetAngle")
+    frame = WireFrame(0.0, "VCU", int(cmd.frame_id), bytes(int(cmd.length)), is_fd=cmd.is_fd)
+    two_frames = 2 * wire_time(frame, BITRATE, BITRATE)  # the command and its forward
+    assert two_frames > 1e-3
+    # no command arrives sooner than its two frames' wire time (less the nodes' clock
+    # offsets, each node's time starting at the START it saw: well under 0.5 ms)
+    assert delays[0] >= two_frames - 5e-4, (delays[0], two_frames)
+    lat = res.metrics["network"]["latency_ms"]  # type: ignore[index]
+    p50_net = (lat["VCU_TargetAngle"]["p50"] + lat["SBW_TargetAngle"]["p50"]) / 1e3
+    added = delays[len(delays) // 2] - untimed[len(untimed) // 2]
+    # the bus adds its latency to what the bench's own handling takes (p50 against p50; the
+    # untimed bench's sends also carry the in-process recorder's writes, the timed ones not)
+    assert 0.4 * p50_net <= added <= p50_net + 3e-3, (added, p50_net)
+    assert res.metrics["delay_s"]["max"] == 0.0  # type: ignore[index]
