@@ -11,7 +11,7 @@ modelled bus carried, when it delivered it.
 
 The frames are the nodes' own (their real bytes, so their stuff bits are exact); the bench's
 message names come from the DBC for the per-message latency of the ``network`` block.  Time is
-the relay's bench time: wall time since the relay started, divided by the run's dilation.
+the relay's bench time: wall time since the plant's START, divided by the run's dilation.
 """
 
 from __future__ import annotations

@@ -4,11 +4,11 @@ timed bus").
 With ``bus.timing`` in a realtime run every bench node sends through a :class:`RelayedBus`:
 its frames go, over a local stream socket, to the :class:`BusRelay` in the recorder's process
 (the process that starts first and ends last; a thread of ``hilbench run`` on ``virtual``),
-which runs the pure :class:`~hilbench.core.relay.RelayCore` in bench time (wall time since the
-relay started / the dilation) and puts every frame, restbus included, on the host bus at its
-delivery time.  The nodes read the host bus as before.  The lockstep clock frames (``CLK_*``:
-START and STOP of a realtime run) go to the host bus directly: no car's bus carries them, and
-they set each node's time origin.
+which runs the pure :class:`~hilbench.core.relay.RelayCore` in bench time (wall time since
+the plant's START, which the relay hears of first, / the dilation) and puts every frame,
+restbus included, on the host bus at its delivery time.  The nodes read the host bus as
+before.  The lockstep clock frames (``CLK_*``: START and STOP of a realtime run) go to the
+host bus directly: no car's bus carries them, and they set each node's time origin.
 
 The socket is an abstract Unix address derived from the run directory, so the nodes find the
 relay without being told (all bench processes of a run share one network namespace: on
@@ -53,6 +53,7 @@ RECORD = struct.Struct("<BBBBI64s")
 """One frame from a node to the relay: sender index (BENCH_NODES), flags, DLC, data length,
 identifier, data (padded to 64 bytes)."""
 _EXT, _REMOTE, _FD, _BRS, _ESI = 1, 2, 4, 8, 16
+_CLOCK = 32  # a clock frame the node sent to the host bus itself: not for the medium
 _SEND_RETRIES = 200  # host-bus sends refused for a full transmit queue: retried 1 ms apart
 _IDLE_WAKE_S = 0.05  # the relay looks at its flags at least this often (wall s)
 RELAY_PRIORITY = 90
@@ -72,9 +73,10 @@ def relay_address(out_dir: Path) -> str:
     return f"\0hilbench-relay-{digest}"
 
 
-def _pack(msg: can.Message, sender: int) -> bytes:
+def _pack(msg: can.Message, sender: int, *, clock: bool = False) -> bytes:
     flags = (
-        (_EXT if msg.is_extended_id else 0)
+        (_CLOCK if clock else 0)
+        | (_EXT if msg.is_extended_id else 0)
         | (_REMOTE if msg.is_remote_frame else 0)
         | (_FD if msg.is_fd else 0)
         | (_BRS if msg.bitrate_switch else 0)
@@ -84,7 +86,8 @@ def _pack(msg: can.Message, sender: int) -> bytes:
     return RECORD.pack(sender, flags, int(msg.dlc), len(data), msg.arbitration_id, data)
 
 
-def _unpack(record: bytes) -> tuple[int, can.Message]:
+def _unpack(record: bytes) -> tuple[int, can.Message, bool]:
+    """(sender index, the frame, whether it is a clock frame the node sent directly)."""
     sender, flags, dlc, length, ident, data = RECORD.unpack(record)
     msg = can.Message(
         arbitration_id=ident,
@@ -97,7 +100,7 @@ def _unpack(record: bytes) -> tuple[int, can.Message]:
         data=None if flags & _REMOTE else data[: min(length, 64)],
         check=False,
     )
-    return sender, msg
+    return sender, msg, bool(flags & _CLOCK)
 
 
 class RelayedBus:
@@ -116,8 +119,14 @@ class RelayedBus:
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         if not msg.is_extended_id and msg.arbitration_id in self._direct:
+            # the relay's clock starts with the run: it hears of the first clock frame (the
+            # plant's START) before the nodes do
+            self._to_relay(_pack(msg, self._sender, clock=True))
             self._inner.send(msg, timeout)
             return
+        self._to_relay(_pack(msg, self._sender))
+
+    def _to_relay(self, record: bytes) -> None:
         try:
             if self._sock is None:
                 sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -127,7 +136,7 @@ class RelayedBus:
                     sock.close()
                     raise
                 self._sock = sock
-            self._sock.sendall(_pack(msg, self._sender))
+            self._sock.sendall(record)
         except OSError as exc:
             where = self._address.lstrip("\0")
             raise can.CanOperationError(f"the bus-timing relay {where} is gone: {exc}") from exc
@@ -158,6 +167,8 @@ class BusRelay:
         self._listener.setblocking(False)
         self._conns: dict[socket.socket, bytearray] = {}
         self._origin = 0.0
+        self.started = False
+        """True from the first record on (the plant's START: bench time 0)."""
         self._finishing = threading.Event()
         self._closed = False
         self._priority: int | None = None
@@ -170,9 +181,9 @@ class BusRelay:
 
     # -- life --------------------------------------------------------------------------------
     def start(self, priority: int | None = None) -> None:
-        """Start relaying (bench time 0 is now); ``priority``: the relay thread's SCHED_FIFO
-        priority where the kernel permits it (a node process of a realtime run)."""
-        self._origin = time.time()
+        """Start listening; bench time 0 (and the restbus) comes with the first frame a node
+        hands over (the plant's START).  ``priority``: the relay thread's SCHED_FIFO priority
+        where the kernel permits it (a node process of a realtime run)."""
         self._priority = priority
         self._thread = threading.Thread(target=self._guarded, name="hilbench-relay", daemon=True)
         self._thread.start()
@@ -219,9 +230,9 @@ class BusRelay:
         while True:
             if self._finishing.is_set():
                 core.finish()
-                if core.idle():
+                if not self.started or core.idle():
                     return
-            due = core.next_due()
+            due = core.next_due() if self.started else None
             wait = _IDLE_WAKE_S if due is None else (due - self._now()) * dil
             wait = min(max(wait, 0.0), _IDLE_WAKE_S)
             readable, _, _ = select.select([self._listener, *self._conns], [], [], wait)
@@ -230,6 +241,8 @@ class BusRelay:
                     self._accept()
                 else:
                     self._read(sock)
+            if not self.started:
+                continue
             t = self._now()
             for t_del, msg in core.take_due(t):
                 self._emit(msg)
@@ -255,14 +268,22 @@ class BusRelay:
             conn.close()
             return
         buf += chunk
-        t = self._now()
         size = RECORD.size
         n = len(buf) // size
         for i in range(n):
-            sender, msg = _unpack(bytes(buf[i * size : (i + 1) * size]))
+            sender, msg, clock = _unpack(bytes(buf[i * size : (i + 1) * size]))
+            if not self.started:
+                self._start_clock()
+            if clock:
+                continue
             node = BENCH_NODES[sender] if sender < len(BENCH_NODES) else "?"
-            self.core.submit(t, msg, node)
+            self.core.submit(self._now(), msg, node)
         del buf[: n * size]
+
+    def _start_clock(self) -> None:
+        """Bench time 0 (and the restbus) is now: the first record, the plant's START."""
+        self._origin = time.time()
+        self.started = True
 
     def _emit(self, msg: can.Message) -> None:
         for _ in range(_SEND_RETRIES):
