@@ -199,13 +199,18 @@ def build_gateway(
     """The gateway core: the delay sampler and its random stream (seeded by the scenario),
     and the fault injector (own stream ``faults``) when the scenario has faults."""
     sampler = make_sampler(scn.delay, ts=scn.ts_s, base_dir=base_dir)
-    injector = None
-    if scn.faults.active:
-        n_bytes, crc_byte = (codec if codec is not None else Codec()).layout("SBW_TargetAngle")
-        injector = FaultInjector(
-            scn.faults, stream(scn.seed, "faults"), frame_bytes=n_bytes, crc_byte=crc_byte
-        )
-    return GatewayCore(sampler, stream(scn.seed, "delay"), injector)
+    return GatewayCore(sampler, stream(scn.seed, "delay"), build_injector(scn, codec))
+
+
+def build_injector(scn: Scenario, codec: Codec | None = None) -> FaultInjector | None:
+    """The gateway's fault injector (own stream ``faults``; None without faults), on the
+    layout of the codec's SBW_TargetAngle."""
+    if not scn.faults.active:
+        return None
+    n_bytes, crc_byte = (codec if codec is not None else Codec()).layout("SBW_TargetAngle")
+    return FaultInjector(
+        scn.faults, stream(scn.seed, "faults"), frame_bytes=n_bytes, crc_byte=crc_byte
+    )
 
 
 def build_sbw(

@@ -17,6 +17,7 @@ from typing import Protocol
 
 from hilbench.bus.codec import Codec
 from hilbench.bus.e2e import COUNTER_MODULO
+from hilbench.bus.messages import GwFault
 from hilbench.core.cores import Forward, ForwardQueue, LatchEvent, SbwPlantCore
 from hilbench.core.network import (
     HEARTBEAT_EVERY,
@@ -27,6 +28,7 @@ from hilbench.core.network import (
 from hilbench.core.seeds import stream
 from hilbench.delay.clock import TIME_TOL_S
 from hilbench.delay.types import ArrivalReport, Command, LatchReport
+from hilbench.faults.inject import FaultInjector
 from hilbench.network.medium import BusMedium, Delivery
 from hilbench.network.plan import network_plan
 from hilbench.network.types import RestbusSource
@@ -71,6 +73,9 @@ class _Decision(Protocol):
     @property
     def delay_s(self) -> float: ...
 
+    @property
+    def faults(self) -> tuple[GwFault, ...]: ...
+
 
 class TimedGateway(Protocol):
     """The gateway as the timed bus drives it (:class:`~hilbench.core.cores.GatewayCore`,
@@ -112,7 +117,8 @@ class TimedBench:
         # a forward due at once goes before the diagnostic (forwarding is the gateway's job)
         for fwd in self.gw.release_before(now + 2 * TIME_TOL_S):
             self.net.send("SBW_TargetAngle", fwd.release_s, fwd)
-        self.net.send("GW_Diag", now)
+        for _ in decision.faults or (GwFault.NONE,):  # the gateway's: one per fault
+            self.net.send("GW_Diag", now)
         if payload.seq % HEARTBEAT_EVERY == 0:
             self.net.send("HB_GW", now)
 
@@ -197,33 +203,55 @@ class DrawnGateway(ForwardQueue):
     delay each command gets is the one the gateway node drew and announced in its GW_Diag
     (:meth:`drawn`), and it runs from the command's arrival at the gateway, as the medium
     delivers it (store and forward, as :class:`~hilbench.core.cores.GatewayCore` with a
-    ``received_s``).  A command the gateway refused (no GW_Diag) is not forwarded."""
+    ``received_s``).  A command the gateway refused (no GW_Diag) is not forwarded.
 
-    def __init__(self) -> None:
+    With the scenario's faults, ``injector`` is a copy of the gateway's (the same stream
+    ``faults``, drawn in the same order: the commands the gateway planned, in the order they
+    reach it), planned at the medium's arrival as the simulation's gateway plans them: the
+    same drops, duplicates, corrupted copies and reorder extras as the gateway node's, which
+    announced them in its GW_Diag (the draw less the reorder extra is the delay planned on).
+    Outage windows are judged at the release time, which differs between the two, so the
+    launcher refuses them beside the timed bus in lockstep."""
+
+    def __init__(self, injector: FaultInjector | None = None) -> None:
         super().__init__()
-        self._draws: dict[int, float] = {}
+        self._draws: dict[int, tuple[float, bool]] = {}
+        self.injector = injector
 
-    def drawn(self, wire_seq: int, delay_s: float) -> None:
-        """The gateway announced ``delay_s`` for the command of wire seq ``wire_seq``."""
-        self._draws[wire_seq % _WIRE_SEQ] = delay_s
+    def drawn(self, wire_seq: int, delay_s: float, fault: GwFault = GwFault.NONE) -> None:
+        """The gateway announced ``delay_s`` (and ``fault``: one GW_Diag per fault) for the
+        command of wire seq ``wire_seq``."""
+        key = wire_seq % _WIRE_SEQ
+        prev = self._draws.get(key)
+        extra = fault is GwFault.EXTRA_DELAY or (prev is not None and prev[1])
+        self._draws[key] = (delay_s, extra)
         if len(self._draws) > 4096:  # bounded: draws whose command never came are dropped
             for old in list(self._draws)[:2048]:
                 del self._draws[old]
 
     def decide(self, cmd: Command, received_s: float | None = None) -> _Drawn | None:
-        d = self._draws.pop(cmd.seq % _WIRE_SEQ, None)
-        if d is None:
+        drawn = self._draws.pop(cmd.seq % _WIRE_SEQ, None)
+        if drawn is None:
             return None
+        d, extra = drawn
         start = cmd.sent_s if received_s is None else received_s
-        self.push(cmd, start + d)
-        return _Drawn(d)
+        if self.injector is None:
+            self.push(cmd, start + d)
+            return _Drawn(d, ())
+        reorder = self.injector.config.reorder
+        base = d - reorder.extra_delay_s if extra and reorder is not None else d
+        plan = self.injector.plan(start, round(base * 1e6) * 1e-6)
+        for copy in plan.copies:
+            self.push(cmd, start + plan.delay_s, copy)
+        return _Drawn(plan.delay_s, plan.faults)
 
 
 class _Drawn:
-    __slots__ = ("delay_s",)
+    __slots__ = ("delay_s", "faults")
 
-    def __init__(self, delay_s: float) -> None:
+    def __init__(self, delay_s: float, faults: tuple[GwFault, ...]) -> None:
         self.delay_s = delay_s
+        self.faults = faults
 
 
 class _Outbox:
@@ -253,9 +281,11 @@ class PlantTimedBench(TimedBench):
     delivery, as the simulation's VCU does.
     """
 
-    def __init__(self, net: BenchNetwork, sbw: SbwPlantCore) -> None:
+    def __init__(
+        self, net: BenchNetwork, sbw: SbwPlantCore, injector: FaultInjector | None = None
+    ) -> None:
         self._outbox = _Outbox()
-        self.drawn_gateway = DrawnGateway()
+        self.drawn_gateway = DrawnGateway(injector)
         super().__init__(net, self._outbox, self.drawn_gateway, sbw)
 
     def _latch(self, d: Delivery, payload: object) -> None:

@@ -109,8 +109,8 @@ def refuse_bus_timing(scn: Scenario, scenario_file: str | None = None) -> None:
     """What the bench's nodes do not model of the network's own timing (docs/network.md) is
     refused in one line (a ScenarioError naming ``scenario_file``, else the scenario's name)
     rather than run silently without it: ``bus.timing`` beside an external node in realtime
-    (its frames do not pass the relay), and in lockstep beside the gateway's fault injection
-    (``faults``)."""
+    (its frames do not pass the relay), and in lockstep beside the gateway's outage windows
+    (``faults.outages``)."""
     if scn.bus.timing is None:
         return
     where = scenario_file or f"scenario {scn.name}"
@@ -123,12 +123,14 @@ def refuse_bus_timing(scn: Scenario, scenario_file: str | None = None) -> None:
                 "frames reach the host bus directly, not through the bench's timed bus",
             )
         return  # the relay (nodes.relay) carries the realtime bench's frames, faults too
-    if scn.faults.active:
+    if scn.faults.outages:
         raise ScenarioError(
             where,
             "bus.timing",
-            "expected null beside gateway faults in hilbench run: the lockstep bench's timed "
-            "bus does not carry injected faults yet (use hilbench sim, which models both)",
+            "expected null beside faults.outages in a lockstep hilbench run: an outage is "
+            "judged at the release time, which on the timed bus only the plant's medium "
+            "knows, not the gateway node that announces it (use hilbench sim, which models "
+            "both)",
         )
 
 

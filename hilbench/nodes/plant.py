@@ -36,7 +36,7 @@ from hilbench.bus.messages import (
     TickPhase,
     VcuTargetAngle,
 )
-from hilbench.core.build import build_sbw, max_steps, warm_up_sbw
+from hilbench.core.build import build_injector, build_sbw, max_steps, warm_up_sbw
 from hilbench.core.cores import LatchEvent
 from hilbench.core.timed import PlantTimedBench, build_network
 from hilbench.core.wirelog import WireLog
@@ -85,7 +85,7 @@ class PlantNode(Node):
                 scenario, self.codec, check_network(scenario, base_dir), base_dir=base_dir
             )
             if net is not None:
-                self.timed = PlantTimedBench(net, self.core)
+                self.timed = PlantTimedBench(net, self.core, build_injector(scenario, self.codec))
                 if network_log is not None:  # the modelled bus's own record
                     self.wire_log = WireLog(network_log)
                     net.medium.tap = self.wire_log
@@ -135,7 +135,7 @@ class PlantNode(Node):
         if isinstance(msg, GwDiag):
             if self.diag_guards.judge(msg):
                 if self.timed is not None:
-                    self.timed.drawn_gateway.drawn(msg.seq, msg.delay_s)
+                    self.timed.drawn_gateway.drawn(msg.seq, msg.delay_s, msg.fault)
                 self._diag[msg.seq] = msg.delay_s
                 self._diag.move_to_end(msg.seq)
                 while len(self._diag) > _DIAG_HISTORY:
@@ -143,8 +143,10 @@ class PlantNode(Node):
         elif isinstance(msg, SbwTargetAngle):
             if self.timed is None:
                 self._target(msg)
-            elif msg.e2e is not None and not msg.e2e.crc_ok:
-                self._target(msg)  # counted as the SBW's rejection, as without timing
+            elif msg.e2e is not None and not msg.e2e.crc_ok and self.scn.faults.corrupt is None:
+                # not the gateway's (it corrupts nothing here; the copies it corrupts are on
+                # the medium): a rejection as without timing
+                self._target(msg)
         elif isinstance(msg, VcuTargetAngle) and self.timed is not None:
             verdict = self.vcu_guards.check(msg)
             self.vcu_guards.update(msg, verdict)

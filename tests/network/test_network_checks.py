@@ -294,16 +294,19 @@ def test_cli_sim_builds_the_restbus_once(tmp_path: Path, monkeypatch: pytest.Mon
             {"clock.mode": "realtime", "bus.external": ["vcu"]},
             "an external node's frames reach the host bus directly",
         ),
-        ({"faults.loss": {"p": 0.1}}, "does not carry injected faults yet (use hilbench sim"),
+        (
+            {"faults.outages": [{"start_s": 1.0, "duration_s": 0.5}]},
+            "an outage is judged at the release time",
+        ),
     ],
 )
 def test_run_refuses_bus_timing_it_does_not_model(
     tmp_path: Path, sets: dict[str, object], why: str
 ) -> None:
     """``hilbench run`` with ``bus.timing`` where the bench's nodes do not model it (an
-    external node in realtime; lockstep beside gateway faults) would run without it: refused
-    in one line naming the
-    field, exit 2, nothing written; the library's preflight refuses it too."""
+    external node in realtime; lockstep beside outage windows) would run without it: refused
+    in one line naming the field, exit 2, nothing written; the library's preflight refuses it
+    too."""
     from hilbench.nodes.launcher import preflight
 
     path = write(tmp_path, TIMED)

@@ -152,3 +152,59 @@ def test_replay_of_a_timed_run_decodes_its_host_bus(bench_dir: Path, tmp_path: P
     assert "network" in run and "network" not in rep  # the medium is not in a candump log
     for key in ("tracking_error_m", "yaw_rate_error_rad_s", "samples", "tau_recovery"):
         assert rep[key] == run[key], key
+
+
+#: Every gateway fault the lockstep timed bus carries (outage windows are refused beside it:
+#: tests/network/test_network_checks.py), each often enough to meet the others.
+FAULTS: dict[str, Any] = {
+    "loss": {"p": 0.05},
+    "gilbert_elliott": {"p_good_to_bad": 0.03, "p_bad_to_good": 0.4},
+    "duplicate": {"p": 0.1},
+    "reorder": {"p": 0.1, "extra_delay_s": 0.03},
+    "corrupt": {"p": 0.1, "bits": 2},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", interfaces())
+def test_timed_lockstep_bench_with_faults_equals_the_simulation(
+    bench_dir: Path, interface: str
+) -> None:
+    """The plant's medium carries the gateway's faults as the simulation's gateway injects
+    them: the same drops, duplicates, corrupted copies and reorder extras (its copy of the
+    fault stream, planned at the medium's arrival), so commands, latches, rejections and
+    the bus equal the simulation's."""
+    scn = load_scenario(PAPER, overrides={**TIMED, "seed": 4, "faults": FAULTS})
+    b = run_bench(
+        scn,
+        out_dir=bench_dir / f"timed-faults-{interface}",
+        base_dir=PAPER.parent,
+        interface=interface,
+        include_timing=False,
+        ready_timeout_s=600.0,
+    )
+    s = simulate(
+        scn,
+        base_dir=PAPER.parent,
+        out_dir=bench_dir / f"timed-faults-sim-{interface}",
+        bus_quantisation=True,
+        include_timing=False,
+    )
+    assert s.out_dir is not None
+    bt, st = b.out_dir / "trace.csv", s.out_dir / "trace.csv"
+    for col in ("drawn_delay", "cmd", "cmd_seq", "applied_seq", "overwritten"):
+        assert _column(bt, col) == _column(st, col), col
+    bm, sm = b.metrics, s.metrics
+    assert bm["network"] == sm["network"]
+    fb, fs = bm["faults"], sm["faults"]
+    assert isinstance(fb, dict) and isinstance(fs, dict)
+    for key in ("injected", "rejected_crc", "rejected_counter", "safe_reactions"):
+        assert fb[key] == fs[key], key
+    injected = fb["injected"]
+    for kind in ("loss", "gilbert_elliott", "duplicate", "corrupt", "reorder"):
+        assert injected[kind] > 3, (kind, injected)
+    assert fb["rejected_crc"] > 3
+    for key in ("tracking_error_m", "yaw_rate_error_rad_s"):
+        vb = bm[key]["mean"]  # type: ignore[index]
+        vs = sm[key]["mean"]  # type: ignore[index]
+        assert abs(vb - vs) <= 0.01 * abs(vs), key
