@@ -78,6 +78,14 @@ def busload(
     json_out: Annotated[
         bool, typer.Option("--json", help="Print the result as JSON to stdout.")
     ] = False,
+    dilation: Annotated[
+        float,
+        typer.Option(
+            "--dilation",
+            help="The log is a realtime bench run's with this clock.dilation (its stamps are "
+            "wall time; each bit took that many bit times).",
+        ),
+    ] = 1.0,
 ) -> None:
     """The load LOG puts on a bus of these bit rates: exact frame lengths with stuff bits (the
     count of can-utils' canbusload -e for classic frames), CAN FD's two phases, per interval."""
@@ -90,6 +98,7 @@ def busload(
         data_bitrate=data_bitrate,
         interval_ms=interval_ms,
         stream=sys.stdin.buffer if stdin else None,
+        dilation=dilation,
     )
     if json_out:
         typer.echo(json.dumps(res.as_json(), sort_keys=True))

@@ -32,6 +32,7 @@ from hilbench.network.logread import iter_log, wire_frame
 from hilbench.scenario.network import MAX_BITRATE, MAX_DATA_BITRATE
 
 __all__ = [
+    "MAX_DILATION",
     "MAX_INTERVALS",
     "BusLoad",
     "LoadMeter",
@@ -60,6 +61,7 @@ class BusLoad:
     load_mean: float
     load_max: float
     intervals: list[float]
+    dilation: float = 1.0
 
     def as_json(self) -> dict[str, object]:
         """The ``--json`` document (``bits``, ``frames``, ``load_mean``, ``load_max``,
@@ -77,6 +79,7 @@ class BusLoad:
             "load_mean": self.load_mean,
             "load_max": self.load_max,
             "intervals": self.intervals,
+            "dilation": self.dilation,
         }
 
 
@@ -97,6 +100,10 @@ def check_rates(bitrate: int, data_bitrate: int | None, interval_ms: float) -> i
     if not (math.isfinite(interval_ms) and interval_ms > 0):
         raise InputError(f"--interval-ms: expected a number > 0, got {interval_ms}")
     return data
+
+
+MAX_DILATION = 1000.0
+"""The largest ``--dilation`` (the scenario's ``clock.dilation`` bound)."""
 
 
 class TooManyIntervalsError(ValueError):
@@ -202,12 +209,17 @@ def log_busload(
     data_bitrate: int | None = None,
     interval_ms: float = 1000.0,
     stream: BinaryIO | None = None,
+    dilation: float = 1.0,
 ) -> BusLoad:
     """The :class:`BusLoad` of the log at ``path`` (``stream``: read that instead, e.g.
-    stdin; see :func:`hilbench.network.logread.iter_log`).  A junk log, bad rates or a log of
-    no frames are an InputError."""
+    stdin; see :func:`hilbench.network.logread.iter_log`).  ``dilation``: the log's stamps
+    are the wall time of a bench run dilated that many times (``clock.dilation``), so every
+    bit took that many nominal bit times.  A junk log, bad rates or a log of no frames are an
+    InputError."""
     data_rate = check_rates(bitrate, data_bitrate, interval_ms)
-    meter = LoadMeter(bitrate, data_rate, interval_ms / 1000.0)
+    if not (math.isfinite(dilation) and 0 < dilation <= MAX_DILATION):
+        raise InputError(f"--dilation: expected a number in (0, {MAX_DILATION:g}], got {dilation}")
+    meter = LoadMeter(bitrate / dilation, data_rate / dilation, interval_ms / 1000.0)
     for msg in iter_log(path, stream=stream):
         try:
             frame = wire_frame(msg)
@@ -243,4 +255,5 @@ def log_busload(
         load_mean=meter.wire_s / meter.span_s,
         load_max=max(complete),
         intervals=loads,
+        dilation=dilation,
     )

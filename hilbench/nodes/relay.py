@@ -43,6 +43,7 @@ __all__ = [
     "RECORD",
     "RELAY_PRIORITY",
     "BusRelay",
+    "RelayBehindError",
     "RelayedBus",
     "build_relay",
     "relay_address",
@@ -56,9 +57,11 @@ _EXT, _REMOTE, _FD, _BRS, _ESI = 1, 2, 4, 8, 16
 _CLOCK = 32  # a clock frame the node sent to the host bus itself: not for the medium
 _SEND_RETRIES = 200  # host-bus sends refused for a full transmit queue: retried 1 ms apart
 _IDLE_WAKE_S = 0.05  # the relay looks at its flags at least this often (wall s)
-RELAY_PRIORITY = 90
-"""SCHED_FIFO priority of the relay thread in a realtime run's recorder process: above every
-node (gateway 80, plant 70, VCU 60), as the bus is hardware on a real car."""
+RELAY_PRIORITY = 50
+"""SCHED_FIFO priority of the relay thread in a realtime run's recorder process: below every
+node (gateway 80, plant 70, VCU 60), so a relay that cannot keep up with its bus on a slow
+host falls behind (reported, ``late_ms``) rather than starve the nodes; above everything
+else (the recorder's reading, SCHED_OTHER)."""
 
 
 def relay_wanted(scn: Scenario) -> bool:
@@ -139,7 +142,9 @@ class RelayedBus:
             self._sock.sendall(record)
         except OSError as exc:
             where = self._address.lstrip("\0")
-            raise can.CanOperationError(f"the bus-timing relay {where} is gone: {exc}") from exc
+            raise can.CanOperationError(
+                f"the bus-timing relay {where} is gone ({exc}; the recorder reports why)"
+            ) from exc
 
     def shutdown(self) -> None:
         if self._sock is not None:
@@ -149,10 +154,27 @@ class RelayedBus:
         self._inner.shutdown()
 
 
-class BusRelay:
-    """The relay: frames from the nodes onto the medium, deliveries onto the host bus."""
+class RelayBehindError(RuntimeError):
+    """The relay cannot put the frames on the host bus as fast as the modelled bus delivers
+    them."""
 
-    def __init__(self, core: RelayCore, host: Any, address: str, *, dilation: float = 1.0) -> None:
+
+class BusRelay:
+    """The relay: frames from the nodes onto the medium, deliveries onto the host bus.
+
+    ``behind_limit_s``: a frame that goes out later than this after its delivery time (wall
+    s) stops the relay with :class:`RelayBehindError` (the run then fails naming it)."""
+
+    def __init__(
+        self,
+        core: RelayCore,
+        host: Any,
+        address: str,
+        *,
+        dilation: float = 1.0,
+        behind_limit_s: float = 60.0,
+    ) -> None:
+        self.behind_limit_s = float(behind_limit_s)
         self.core = core
         self.host = host
         self.address = address
@@ -246,7 +268,14 @@ class BusRelay:
             t = self._now()
             for t_del, msg in core.take_due(t):
                 self._emit(msg)
-                self.late.add(max(time.time() - (self._origin + t_del * dil), 0.0))
+                late = time.time() - (self._origin + t_del * dil)
+                self.late.add(late if late > 0.0 else 0.0)
+                if late > self.behind_limit_s:
+                    raise RelayBehindError(
+                        f"it fell {late:.1f} s behind the bus's delivery times (limit "
+                        f"bus.stall_s = {self.behind_limit_s:g} s): this host cannot carry "
+                        "the bus in real time; raise clock.dilation (or use auto)"
+                    )
 
     def _accept(self) -> None:
         with contextlib.suppress(BlockingIOError):
@@ -322,7 +351,13 @@ def build_relay(
 ) -> BusRelay:
     """The relay of a realtime timed run writing ``out_dir``, on the open host bus ``host``."""
     core = relay_core(scn, codec, base_dir)
-    return BusRelay(core, host, relay_address(out_dir), dilation=scn.clock.factor)
+    return BusRelay(
+        core,
+        host,
+        relay_address(out_dir),
+        dilation=scn.clock.factor,
+        behind_limit_s=scn.bus.stall_s,
+    )
 
 
 def relayed(bus: Any, role: str, codec: Codec, out_dir: Path) -> RelayedBus:

@@ -114,6 +114,19 @@ def test_asc_and_blf_give_the_candump_numbers(tmp_path: Path, suffix: str) -> No
     assert b.load_mean == pytest.approx(a.load_mean, rel=1e-4)
 
 
+def test_a_dilated_runs_log_counts_each_bit_dilation_times(tmp_path: Path) -> None:
+    """A realtime run with clock.dilation d spreads the bus over d times the wall time: its
+    log's stamps are wall time, so ``--dilation d`` counts each bit d nominal bit times."""
+    log = tmp_path / "r.log"
+    random_log(log, 400, 7, fd=True)
+    one = log_busload(log, bitrate=RATE, data_bitrate=2_000_000)
+    three = log_busload(log, bitrate=RATE, data_bitrate=2_000_000, dilation=3.0)
+    assert (three.frames, three.bits) == (one.frames, one.bits)
+    # (the span includes the first frame's own wire time, also dilated: not quite 3x)
+    assert three.load_mean == pytest.approx(3 * one.load_mean, rel=2e-3)
+    assert three.as_json()["dilation"] == 3.0 and one.as_json()["dilation"] == 1.0
+
+
 @pytest.mark.parametrize(
     ("args", "why"),
     [
@@ -121,6 +134,9 @@ def test_asc_and_blf_give_the_candump_numbers(tmp_path: Path, suffix: str) -> No
         (["--bitrate", "2000000"], "--bitrate: expected a bit rate in (0, 1000000]"),
         (["--bitrate", "500000", "--data-bitrate", "250000"], "--data-bitrate: expected a data"),
         (["--bitrate", "500000", "--interval-ms", "0"], "--interval-ms: expected a number > 0"),
+        (["--bitrate", "500000", "--dilation", "0"], "--dilation: expected a number in (0, 1000]"),
+        (["--bitrate", "500000", "--dilation", "nan"], "--dilation: expected a number in"),
+        (["--bitrate", "500000", "--dilation", "1e9"], "--dilation: expected a number in"),
     ],
 )
 def test_bad_options(tmp_path: Path, args: list[str], why: str) -> None:

@@ -27,7 +27,9 @@ from tests.helpers import PAPER, interfaces
 #: whatever delay the commands meet is the bus's.
 BITRATE = 250_000
 TIMED: dict[str, Any] = {
-    "clock": {"mode": "realtime"},
+    # auto: a slow host (the VM tier) stretches bench time, bus time included, rather than
+    # let the relay fall behind
+    "clock": {"mode": "realtime", "dilation": "auto"},
     "duration_s": 3.0,
     "delay": {"kind": "none"},
     "bus": {
@@ -110,6 +112,8 @@ def test_bus_log_is_the_medium_record_and_busload_measures_its_load(
             str(BITRATE),
             "--data-bitrate",
             str(BITRATE),
+            "--dilation",
+            str(m["realtime"]["dilation"]),  # type: ignore[index]
             "--json",
         ],
     )
