@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from functools import partial
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -204,6 +204,9 @@ def run(
         rt = res.metrics.get("realtime")
         if isinstance(rt, dict):
             console.print(realtime_line(rt), highlight=False)
+        net = res.metrics.get("network")
+        if isinstance(net, dict) and isinstance(net.get("relay"), dict):
+            console.print(relay_line(net), highlight=False)
         files = "bus.log, network.log" if (out_dir / "network.log").exists() else "bus.log"
         console.print(f"run directory: [bold]{out_dir}[/] ({files}, trace.csv, metrics.json)")
 
@@ -215,6 +218,20 @@ def _bus_label(res: object) -> str:
     if iface in ("virtual", "udp-netns"):
         return f"{iface} bus"
     return f"{iface} {getattr(res, 'channel', '')}".strip()
+
+
+def relay_line(net: dict[str, Any]) -> str:
+    """One line on a realtime run's timed bus: its load and how late the relay put the
+    frames on the host bus (docs/network.md, "The realtime bench on the timed bus")."""
+    relay, load = net["relay"], net.get("load") or {}
+    late = relay.get("late_ms") or {}
+    mean = load.get("mean")
+    return (
+        f"timed bus: load {'-' if mean is None else f'{mean:.1%}'} mean, "
+        f"{net.get('frames')} frames ({net.get('restbus_frames')} restbus); the relay put "
+        f"them on the host bus p99 {late.get('p99', 0.0):.2f} ms, max {late.get('max', 0.0):.1f} "
+        "ms after their delivery times (network.relay)"
+    )
 
 
 def realtime_line(rt: dict[str, object]) -> str:

@@ -146,3 +146,14 @@ def test_every_command_meets_the_bus_delay(bench_dir: Path, interface: str) -> N
     # untimed bench's sends also carry the in-process recorder's writes, the timed ones not)
     assert 0.4 * p50_net <= added <= p50_net + 3e-3, (added, p50_net)
     assert res.metrics["delay_s"]["max"] == 0.0  # type: ignore[index]
+
+
+@pytest.mark.slow
+def test_the_run_says_the_bus_load_and_the_relays_lateness_in_one_line(bench_dir: Path) -> None:
+    from hilbench.cli.run import relay_line
+
+    net = _run(bench_dir, "virtual").metrics["network"]
+    assert isinstance(net, dict)
+    line = relay_line(net)
+    assert line.startswith(f"timed bus: load {net['load']['mean']:.1%} mean, {net['frames']} ")
+    assert f"p99 {net['relay']['late_ms']['p99']:.2f} ms" in line
