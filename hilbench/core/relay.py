@@ -29,7 +29,7 @@ from hilbench.network.plan import check_network
 from hilbench.network.types import WireFrame
 from hilbench.scenario import Scenario
 
-__all__ = ["RESTBUS_LOOKAHEAD_S", "RelayCore", "message_of", "relay_core"]
+__all__ = ["RESTBUS_LOOKAHEAD_S", "RelayCore", "message_of", "relay_core", "relay_wanted"]
 
 RESTBUS_LOOKAHEAD_S = 0.05
 """The restbus is offered this far (bench s) ahead of the relay's time, so the medium knows its
@@ -164,3 +164,9 @@ def relay_core(scn: Scenario, codec: Codec, base_dir: Path | None) -> RelayCore:
     names = {(int(m.frame_id), bool(m.is_extended_frame)): m.name for m in db.messages}
     senders = {m.name: str((m.senders or ["?"])[0]) for m in db.messages}
     return RelayCore(net, names, senders)
+
+
+def relay_wanted(scn: Scenario) -> bool:
+    """True when a run of ``scn`` puts its nodes' frames through a relay: realtime with
+    ``bus.timing``."""
+    return scn.clock.mode == "realtime" and scn.bus.timing is not None

@@ -24,7 +24,6 @@ import contextlib
 import hashlib
 import select
 import socket
-import struct
 import threading
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ from typing import Any
 import can
 
 from hilbench.bus.codec import Codec
+from hilbench.bus.relaywire import RECORD, pack_record, unpack_record
 from hilbench.core.network import BENCH_NODES
 from hilbench.core.relay import RelayCore, relay_core
 from hilbench.metrics.sketch import QuantileSketch
@@ -40,21 +40,14 @@ from hilbench.realtime.sched import take_fifo
 from hilbench.scenario import Scenario
 
 __all__ = [
-    "RECORD",
     "RELAY_PRIORITY",
     "BusRelay",
     "RelayBehindError",
     "RelayedBus",
     "build_relay",
     "relay_address",
-    "relay_wanted",
 ]
 
-RECORD = struct.Struct("<BBBBI64s")
-"""One frame from a node to the relay: sender index (BENCH_NODES), flags, DLC, data length,
-identifier, data (padded to 64 bytes)."""
-_EXT, _REMOTE, _FD, _BRS, _ESI = 1, 2, 4, 8, 16
-_CLOCK = 32  # a clock frame the node sent to the host bus itself: not for the medium
 _SEND_RETRIES = 200  # host-bus sends refused for a full transmit queue: retried 1 ms apart
 _IDLE_WAKE_S = 0.05  # the relay looks at its flags at least this often (wall s)
 RELAY_PRIORITY = 50
@@ -64,46 +57,10 @@ host falls behind (reported, ``late_ms``) rather than starve the nodes; above ev
 else (the recorder's reading, SCHED_OTHER)."""
 
 
-def relay_wanted(scn: Scenario) -> bool:
-    """True when a run of ``scn`` puts its nodes' frames through a relay: realtime with
-    ``bus.timing``."""
-    return scn.clock.mode == "realtime" and scn.bus.timing is not None
-
-
 def relay_address(out_dir: Path) -> str:
     """The relay's abstract Unix socket address of the run writing ``out_dir``."""
     digest = hashlib.sha256(str(out_dir.resolve()).encode()).hexdigest()[:24]
     return f"\0hilbench-relay-{digest}"
-
-
-def _pack(msg: can.Message, sender: int, *, clock: bool = False) -> bytes:
-    flags = (
-        (_CLOCK if clock else 0)
-        | (_EXT if msg.is_extended_id else 0)
-        | (_REMOTE if msg.is_remote_frame else 0)
-        | (_FD if msg.is_fd else 0)
-        | (_BRS if msg.bitrate_switch else 0)
-        | (_ESI if msg.error_state_indicator else 0)
-    )
-    data = bytes(msg.data or b"")
-    return RECORD.pack(sender, flags, int(msg.dlc), len(data), msg.arbitration_id, data)
-
-
-def _unpack(record: bytes) -> tuple[int, can.Message, bool]:
-    """(sender index, the frame, whether it is a clock frame the node sent directly)."""
-    sender, flags, dlc, length, ident, data = RECORD.unpack(record)
-    msg = can.Message(
-        arbitration_id=ident,
-        is_extended_id=bool(flags & _EXT),
-        is_remote_frame=bool(flags & _REMOTE),
-        is_fd=bool(flags & _FD),
-        bitrate_switch=bool(flags & _BRS),
-        error_state_indicator=bool(flags & _ESI),
-        dlc=dlc,
-        data=None if flags & _REMOTE else data[: min(length, 64)],
-        check=False,
-    )
-    return sender, msg, bool(flags & _CLOCK)
 
 
 class RelayedBus:
@@ -124,10 +81,10 @@ class RelayedBus:
         if not msg.is_extended_id and msg.arbitration_id in self._direct:
             # the relay's clock starts with the run: it hears of the first clock frame (the
             # plant's START) before the nodes do
-            self._to_relay(_pack(msg, self._sender, clock=True))
+            self._to_relay(pack_record(msg, self._sender, clock=True))
             self._inner.send(msg, timeout)
             return
-        self._to_relay(_pack(msg, self._sender))
+        self._to_relay(pack_record(msg, self._sender))
 
     def _to_relay(self, record: bytes) -> None:
         try:
@@ -300,7 +257,7 @@ class BusRelay:
         size = RECORD.size
         n = len(buf) // size
         for i in range(n):
-            sender, msg, clock = _unpack(bytes(buf[i * size : (i + 1) * size]))
+            sender, msg, clock = unpack_record(bytes(buf[i * size : (i + 1) * size]))
             if not self.started:
                 self._start_clock()
             if clock:

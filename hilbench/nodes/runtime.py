@@ -23,6 +23,7 @@ from typing import Any, Literal
 
 from hilbench.bus.factory import open_bus
 from hilbench.core.build import build_codec
+from hilbench.core.relay import relay_wanted
 from hilbench.errors import ConfigError
 from hilbench.nodes.affinity import pin_lockstep, pin_this_thread
 from hilbench.nodes.base import Node
@@ -30,7 +31,7 @@ from hilbench.nodes.context import ROLES
 from hilbench.nodes.gateway import GatewayNode
 from hilbench.nodes.plant import PlantNode
 from hilbench.nodes.recorder import Recorder
-from hilbench.nodes.relay import build_relay, relay_wanted, relayed
+from hilbench.nodes.relay import build_relay, relayed
 from hilbench.nodes.vcu import VcuNode
 from hilbench.realtime.sched import set_timer_slack, take_fifo
 from hilbench.scenario import Scenario

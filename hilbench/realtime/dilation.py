@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from hilbench.core.relay import relay_wanted
 from hilbench.realtime.attribution import OVERRUN_FRACTION
 from hilbench.realtime.probe import StallProbe
 from hilbench.scenario.model import Scenario
@@ -31,6 +32,8 @@ __all__ = ["LADDER", "NODE_FACTOR", "SAFETY", "Calibration", "calibrate", "choos
 
 SAFETY = 3.0
 NODE_FACTOR = 2.0  # a node's period against its core's (frames encoded, decoded, sent)
+RELAY_FACTOR = 2.0  # the relay's frame against its measured path (the recorder logs it too)
+RELAY_SHARE = 0.5  # the share of one CPU the relay (and the recorder behind it) may take
 LADDER = (1, 1.5, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30, 40, 50, 60, 80, 100, 150, 200,
           300, 400, 500, 700, 1000)  # fmt: skip
 WARMUP = 10
@@ -47,6 +50,8 @@ class Calibration:
     dilation: float
     probe_max_gap_ms: float | None
     worst_s: float = 0.0  # the dearest period of any step, warm-up included
+    relay_s_per_s: float | None = None
+    """With ``bus.timing``: the relay's CPU seconds per second of bench time (None: none)."""
 
     def describe(self, ts_s: float) -> str:
         probe = (
@@ -54,11 +59,16 @@ class Calibration:
             if self.probe_max_gap_ms is None
             else f", host stalls up to {self.probe_max_gap_ms:.1f} ms"
         )
+        relay = (
+            ""
+            if self.relay_s_per_s is None
+            else f", timed-bus relay {self.relay_s_per_s:.2f} s of CPU a bench second"
+        )
         return (
             f"clock.dilation auto: {self.dilation:g} (step p99 over {self.periods} periods: "
             f"controller {self.vcu_p99_s * 1e3:.2f} ms, plant {self.plant_p99_s * 1e3:.2f} ms, "
             f"gateway {self.gateway_p99_s * 1e3:.2f} ms, worst {self.worst_s * 1e3:.2f} ms "
-            f"against Ts {ts_s * 1e3:g} ms{probe})"
+            f"against Ts {ts_s * 1e3:g} ms{relay}{probe})"
         )
 
     def as_dict(self) -> dict[str, object]:
@@ -72,13 +82,20 @@ class Calibration:
             "probe_max_gap_ms": self.probe_max_gap_ms,
             "safety": SAFETY,
             "node_factor": NODE_FACTOR,
+            "relay_cpu_s_per_bench_s": self.relay_s_per_s,
+            "relay_factor": RELAY_FACTOR,
+            "relay_share": RELAY_SHARE,
         }
 
 
-def choose_dilation(step_p99_s: float, ts_s: float, worst_s: float = 0.0) -> float:
-    """The smallest ladder value with ``SAFETY x step_p99 <= OVERRUN_FRACTION x Ts x it`` and
-    ``NODE_FACTOR x worst <= OVERRUN_FRACTION x Ts x it``."""
+def choose_dilation(
+    step_p99_s: float, ts_s: float, worst_s: float = 0.0, relay_s_per_s: float = 0.0
+) -> float:
+    """The smallest ladder value with ``SAFETY x step_p99 <= OVERRUN_FRACTION x Ts x it``,
+    ``NODE_FACTOR x worst <= OVERRUN_FRACTION x Ts x it`` and (a timed realtime bus)
+    ``RELAY_FACTOR x relay_s_per_s <= RELAY_SHARE x it``."""
     need = max(SAFETY * step_p99_s, NODE_FACTOR * worst_s) / (OVERRUN_FRACTION * ts_s)
+    need = max(need, RELAY_FACTOR * relay_s_per_s / RELAY_SHARE)
     for value in LADDER:
         if value >= need:
             return float(value)
@@ -144,12 +161,70 @@ def calibrate(
     gap = None
     if probe is not None and probe.report.ok:
         gap = max(((g.end - g.start) * 1e3 for g in probe.report.gaps), default=0.0)
+    relay = _relay_cost(scn, base_dir, seconds) if relay_wanted(scn) else None  # timed bus
     return Calibration(
         periods=n - WARMUP,
         vcu_p99_s=p99["vcu"],
         plant_p99_s=p99["plant"],
         gateway_p99_s=p99["gateway"],
-        dilation=choose_dilation(max(p99.values()), ts, worst),
+        dilation=choose_dilation(max(p99.values()), ts, worst, relay or 0.0),
         probe_max_gap_ms=gap,
         worst_s=worst,
+        relay_s_per_s=relay,
     )
+
+
+def _relay_cost(scn: Scenario, base_dir: Path | None, seconds: float) -> float:
+    """CPU seconds the relay of a realtime timed bus spends per second of bench time: the
+    scenario's medium and restbus (hilbench.core.relay) carrying the bench's frames of each
+    period (state, command, forward, diagnostic, the SBW's reports of each cycle), each frame
+    through the relay's own path (packed by the node, unpacked, handed out, sent on a local
+    socket as the host-bus send is)."""
+    import socket
+
+    import can
+
+    from hilbench.bus.relaywire import pack_record, unpack_record
+    from hilbench.core.build import build_codec
+    from hilbench.core.network import STATE_FRAMES, STATUS_FRAMES
+    from hilbench.core.relay import relay_core
+
+    codec = build_codec(scn, base_dir=base_dir)
+    core = relay_core(scn, codec, base_dir)
+    db = codec.database
+
+    def msg(name: str) -> can.Message:
+        m = db.get_message_by_name(name)
+        return can.Message(
+            arbitration_id=int(m.frame_id),
+            is_extended_id=bool(m.is_extended_frame),
+            is_fd=bool(m.is_fd),
+            data=bytes(int(m.length)),
+        )
+
+    per_period = [msg(n) for n in (*STATE_FRAMES, "VCU_TargetAngle", "SBW_TargetAngle")]
+    per_period.append(msg("GW_Diag"))
+    per_cycle = [msg("SBW_Arrival"), *(msg(n) for n in STATUS_FRAMES)]
+    ts, cycle = scn.ts_s, scn.sbw_cycle_s
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    b.setblocking(False)
+    c0 = time.thread_time()
+    try:
+        t, t_cycle, t_end = 0.0, 0.0, max(seconds, 20 * ts)
+        while t < t_end:
+            for m in per_period:
+                _, out, _ = unpack_record(pack_record(m, 2))
+                core.submit(t, out, "SBW")
+            while t_cycle < t + ts:
+                for m in per_cycle:
+                    core.submit(max(t_cycle, t), unpack_record(pack_record(m, 2))[1], "SBW")
+                t_cycle += cycle
+            t += ts
+            for _t_del, out in core.take_due(t):
+                a.send(pack_record(out, 0))
+                with contextlib.suppress(BlockingIOError):
+                    b.recv(128)
+    finally:
+        a.close()
+        b.close()
+    return (time.thread_time() - c0) / t_end

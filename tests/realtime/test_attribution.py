@@ -170,3 +170,32 @@ def test_auto_dilation_also_fits_the_worst_period_warm_up_included() -> None:
     assert d == 5.0
     assert OVERRUN_FRACTION * 20.0 * d >= NODE_FACTOR * 40.0
     assert choose_dilation(6.1e-3, 20e-3, worst_s=1e-3) == 1.5  # a cheap worst changes nothing
+
+
+def test_auto_dilation_also_fits_the_timed_bus_relay() -> None:
+    # a relay that needs 0.7 s of CPU a bench second (a heavy restbus on a slow host) may take
+    # RELAY_SHARE of a CPU with its RELAY_FACTOR margin: 2 x 0.7 / 0.5 = 2.8, so 3
+    from hilbench.realtime.dilation import RELAY_FACTOR, RELAY_SHARE
+
+    assert choose_dilation(1e-3, 20e-3) == 1.0
+    d = choose_dilation(1e-3, 20e-3, relay_s_per_s=0.7)
+    assert d == 3.0
+    assert RELAY_SHARE * d >= RELAY_FACTOR * 0.7
+    assert choose_dilation(1e-3, 20e-3, relay_s_per_s=0.05) == 1.0
+
+
+def test_calibration_measures_the_relay_only_on_a_timed_realtime_bus() -> None:
+    from hilbench.realtime.dilation import calibrate
+    from hilbench.scenario import load_scenario
+    from tests.helpers import PAPER
+
+    timed = {
+        "clock": {"mode": "realtime"},
+        "bus": {"timing": {}, "restbus": [{"kind": "load", "load": 0.5}]},
+    }
+    cal = calibrate(load_scenario(PAPER, overrides=timed), base_dir=PAPER.parent, seconds=0.5)
+    assert cal.relay_s_per_s is not None and cal.relay_s_per_s > 0
+    assert "timed-bus relay" in cal.describe(0.02)
+    assert cal.as_dict()["relay_cpu_s_per_bench_s"] == cal.relay_s_per_s
+    plain = load_scenario(PAPER, overrides={"clock": {"mode": "realtime"}})
+    assert calibrate(plain, base_dir=PAPER.parent, seconds=0.5).relay_s_per_s is None
