@@ -63,6 +63,7 @@ __all__ = [
     "HEARTBEAT_EVERY",
     "MISS_KEEP",
     "MISS_LOG",
+    "REALTIME_HEARTBEAT_S",
     "Node",
     "NodeStats",
     "Received",
@@ -72,6 +73,10 @@ __all__ = [
 ]
 
 HEARTBEAT_EVERY = 25  # periods between heartbeats (0.5 s at Ts = 20 ms)
+REALTIME_HEARTBEAT_S = 0.5
+"""Realtime: a heartbeat every this much bench time (x dilation of wall time), and a look at
+the launcher every this much wall time.  In bench time, so a dilated run's bus (a timed bus
+above all) carries the heartbeats an undilated one does."""
 MISS_LOG = 20  # deadline misses kept with their time (the count is never capped)
 MISS_KEEP = 10_000  # misses kept whole for their attribution (more are counted, "unrecorded")
 _GC_SLACK_S = 0.004  # a manual collection only starts this far (s) before the next deadline
@@ -194,6 +199,8 @@ class Node:
         self.stats = NodeStats()
         self.clock_guards = StreamGuards()
         self._hb_alive = 0
+        self._beat_dil = 1.0
+        self._check_due = self._hb_due = 0.0
         self.state = NodeState.INIT
         self.spin_s = 0.0
         """Realtime: spin (poll) this long before a deadline instead of sleeping, s."""
@@ -439,6 +446,27 @@ class Node:
                 deadline_misses=min(self.stats.deadline_misses, 65535),
             )
         )
+
+    def start_beats(self, t0: float, dilation: float) -> None:
+        """Realtime: the run started at wall time ``t0``; :meth:`beat` counts from there."""
+        self._beat_dil = dilation
+        self._check_due = t0 + REALTIME_HEARTBEAT_S
+        self._hb_due = t0 + REALTIME_HEARTBEAT_S * dilation
+
+    def beat(self) -> bool:
+        """Realtime, in the node's loop: look at the launcher every
+        :data:`REALTIME_HEARTBEAT_S` of wall time and send a heartbeat every that much bench
+        time (:meth:`start_beats` first); True if a heartbeat went out."""
+        now = time.time()
+        if now < self._check_due:
+            return False
+        self._check_due = now + REALTIME_HEARTBEAT_S
+        self.check_launcher("realtime run")
+        if now < self._hb_due:
+            return False
+        self._hb_due = now + REALTIME_HEARTBEAT_S * self._beat_dil
+        self.heartbeat()
+        return True
 
     def ready(self) -> None:
         self.state = NodeState.READY

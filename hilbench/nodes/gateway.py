@@ -172,7 +172,7 @@ class GatewayNode(Node):
         t0 = self.await_start(self.handle)
         dil = self.scn.clock.factor
         self.state = NodeState.RUNNING
-        last_hb = t0
+        self.start_beats(t0, dil)
         while not self.stop_event.is_set():
             now = time.time()
             nxt = self.core.next_release()
@@ -195,7 +195,4 @@ class GatewayNode(Node):
                         return
                 elif isinstance(msg, VcuTargetAngle):
                     self.handle(rx)
-            if now - last_hb > 0.5:
-                last_hb = now
-                self.heartbeat()
-                self.check_launcher("realtime run")
+            self.beat()

@@ -321,7 +321,7 @@ class PlantNode(Node):
         k = 0
         j = clock.index_at_or_after(0.0)
         tol = 0.1 * min(ts, self.scn.sbw_cycle_s) * dil  # a deadline is missed 10 % late
-        last_hb = t0
+        self.start_beats(t0, dil)
         prev_event, step = 0.0, "start"
         cpu_wake = time.thread_time()
         try:
@@ -360,10 +360,7 @@ class PlantNode(Node):
                     self._report([self.core.latch_now()])
                     step += " + latch"
                     j += 1
-                if time.time() - last_hb > 0.5:
-                    last_hb = time.time()
-                    self.heartbeat()
-                    self.check_launcher("realtime run")
+                if self.beat():
                     step += " + heartbeat"
                 prev_event = event
             if not self.stop_event.is_set():

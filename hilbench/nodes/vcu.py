@@ -213,7 +213,7 @@ class VcuNode(Node):
         dil, ts = self.scn.clock.factor, self.scn.ts_s
         self.state = NodeState.RUNNING
         k = 0
-        last_hb = t0
+        self.start_beats(t0, dil)
         due: float | None = None  # virtual time by which the next sample must have come
         while not self.stop_event.is_set():
             rx = self.recv(0.005)
@@ -251,10 +251,7 @@ class VcuNode(Node):
                 self._hold(now)  # the sample did not come: hold, do not compute from stale data
                 due += ts
                 k += 1
-            if time.time() - last_hb > 0.5:
-                last_hb = time.time()
-                self.heartbeat()
-                self.check_launcher("realtime run")
+            self.beat()
 
     def report_stats(self) -> dict[str, Any]:
         out = super().report_stats()

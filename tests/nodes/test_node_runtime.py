@@ -235,3 +235,32 @@ def test_the_node_command_uses_no_private_helper() -> None:
     tree = ast.parse((ROOT / "hilbench" / "cli" / "node.py").read_text(encoding="utf-8"))
     names = [a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names]
     assert "run_node" in names and not [n for n in names if n.startswith("_")]
+
+
+def test_realtime_heartbeats_run_in_bench_time_and_the_launcher_check_in_wall_time(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """At dilation 4 a heartbeat goes out every 0.5 s of bench time (2 s of wall time), so a
+    dilated run's (timed) bus carries the undilated run's heartbeats; the launcher is looked
+    at every 0.5 s of wall time."""
+    from hilbench.nodes import base
+
+    scn = load_scenario(PAPER, overrides={"clock": {"mode": "realtime", "dilation": 4}})
+    bus = open_bus("virtual", "hilbench-test-beat")
+    node = Node(scn, bus)
+    wall = [1000.0]
+    monkeypatch.setattr(base.time, "time", lambda: wall[0])
+    checks: list[float] = []
+    monkeypatch.setattr(node, "check_launcher", lambda what: checks.append(wall[0]))
+    try:
+        node.start_beats(1000.0, 4.0)
+        beats = []
+        for _ in range(100):  # 10 s of wall time in 0.1 s steps
+            wall[0] += 0.1
+            if node.beat():
+                beats.append(round(wall[0] - 1000.0, 1))
+    finally:
+        bus.shutdown()
+    assert beats == [2.0, 4.0, 6.0, 8.0, 10.0]  # 2 s of wall time apart
+    assert node.stats.by_name.get("HB_VCU") == 5
+    assert 18 <= len(checks) <= 20  # every ~0.5 s of wall time

@@ -27,9 +27,7 @@ from tests.helpers import PAPER, interfaces
 #: whatever delay the commands meet is the bus's.
 BITRATE = 250_000
 TIMED: dict[str, Any] = {
-    # auto: a slow host (the VM tier) stretches bench time, bus time included, rather than
-    # let the relay fall behind
-    "clock": {"mode": "realtime", "dilation": "auto"},
+    "clock": {"mode": "realtime"},
     "duration_s": 3.0,
     "delay": {"kind": "none"},
     "bus": {
@@ -45,11 +43,18 @@ UNTIMED: dict[str, Any] = {k: v for k, v in TIMED.items() if k != "bus"}
 _runs: dict[tuple[str, bool], BenchResult] = {}
 
 
+#: Dilation per host bus: 1 here; 10 in the VM tier (Python ~12x slower there), which
+#: stretches bench time, bus time included (``auto`` would choose ~150 there from the first
+#: controller step's warm-up, a 7-minute run).
+DILATION = {"socketcan": 10.0}
+
+
 def _run(base: Path, interface: str, timed: bool = True) -> BenchResult:
     key = (interface, timed)
     if key not in _runs:
+        clock = {"mode": "realtime", "dilation": DILATION.get(interface, 1.0)}
         _runs[key] = run_bench(
-            load_scenario(PAPER, overrides=TIMED if timed else UNTIMED),
+            load_scenario(PAPER, overrides={**(TIMED if timed else UNTIMED), "clock": clock}),
             out_dir=base / f"rt-{'timed' if timed else 'untimed'}-{interface}",
             base_dir=PAPER.parent,
             interface=interface,
