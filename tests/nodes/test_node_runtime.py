@@ -243,13 +243,11 @@ def test_realtime_heartbeats_run_in_bench_time_and_the_launcher_check_in_wall_ti
     """At dilation 4 a heartbeat goes out every 0.5 s of bench time (2 s of wall time), so a
     dilated run's (timed) bus carries the undilated run's heartbeats; the launcher is looked
     at every 0.5 s of wall time."""
-    from hilbench.nodes import base
-
     scn = load_scenario(PAPER, overrides={"clock": {"mode": "realtime", "dilation": 4}})
     bus = open_bus("virtual", "hilbench-test-beat")
     node = Node(scn, bus)
     wall = [1000.0]
-    monkeypatch.setattr(base.time, "time", lambda: wall[0])
+    monkeypatch.setattr("hilbench.nodes.base.time.time", lambda: wall[0])
     checks: list[float] = []
     monkeypatch.setattr(node, "check_launcher", lambda what: checks.append(wall[0]))
     try:

@@ -24,14 +24,16 @@ from tests.helpers import PAPER, interfaces
 
 #: A slow bus (250 kbit/s, no bit-rate switch: the bench's own frames are ~45 % of it, the
 #: 12-byte command ~0.6 ms on the wire), a 30 % restbus and bit errors, no injected delay:
-#: whatever delay the commands meet is the bus's.
+#: whatever delay the commands meet is the bus's.  The bit error rate is low enough that the
+#: bus time of error frames and destroyed attempts, which no candump log has, stays well
+#: inside the 2 % (at 1e-4 it is 1-2 % of the load by itself: measured -0.8 to -2.0 %).
 BITRATE = 250_000
 TIMED: dict[str, Any] = {
     "clock": {"mode": "realtime"},
     "duration_s": 3.0,
     "delay": {"kind": "none"},
     "bus": {
-        "timing": {"bitrate": BITRATE, "data_bitrate": BITRATE, "bit_error_rate": 1e-4},
+        "timing": {"bitrate": BITRATE, "data_bitrate": BITRATE, "bit_error_rate": 2e-5},
         "restbus": [{"kind": "load", "load": 0.3}],
     },
 }
