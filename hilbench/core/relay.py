@@ -25,29 +25,16 @@ import can
 from hilbench.bus.codec import Codec
 from hilbench.core.network import BenchNetwork
 from hilbench.core.timed import build_network
+from hilbench.core.wirelog import message_of
 from hilbench.network.plan import check_network
 from hilbench.network.types import WireFrame
 from hilbench.scenario import Scenario
 
-__all__ = ["RESTBUS_LOOKAHEAD_S", "RelayCore", "message_of", "relay_core", "relay_wanted"]
+__all__ = ["RESTBUS_LOOKAHEAD_S", "RelayCore", "relay_core", "relay_wanted"]
 
 RESTBUS_LOOKAHEAD_S = 0.05
 """The restbus is offered this far (bench s) ahead of the relay's time, so the medium knows its
 next event without being asked again for every frame."""
-
-
-def message_of(frame: WireFrame) -> can.Message:
-    """The host-bus message of a medium frame (the restbus's: their bytes and flags)."""
-    return can.Message(
-        arbitration_id=frame.arbitration_id,
-        is_extended_id=frame.is_extended,
-        is_remote_frame=frame.is_remote,
-        is_fd=frame.is_fd,
-        bitrate_switch=frame.brs,
-        data=frame.data,
-        dlc=frame.dlc if frame.is_remote and frame.dlc is not None else None,
-        check=False,
-    )
 
 
 class RelayCore:

@@ -19,7 +19,21 @@ import can
 from hilbench.bus.log import VIRTUAL_EPOCH_S, CandumpLogWriter
 from hilbench.network.types import WireFrame
 
-__all__ = ["WireLog"]
+__all__ = ["WireLog", "message_of"]
+
+
+def message_of(frame: WireFrame) -> can.Message:
+    """The host-bus (or log) message of a medium frame: its identifier, bytes and flags."""
+    return can.Message(
+        arbitration_id=frame.arbitration_id,
+        is_extended_id=frame.is_extended,
+        is_remote_frame=frame.is_remote,
+        is_fd=frame.is_fd,
+        bitrate_switch=frame.brs,
+        data=frame.data,
+        dlc=frame.dlc if frame.is_remote and frame.dlc is not None else None,
+        check=False,
+    )
 
 
 class WireLog:
@@ -41,18 +55,7 @@ class WireLog:
 
     def __call__(self, frame: WireFrame, t_delivered: float) -> None:
         self._t = t_delivered
-        self._writer.write(
-            can.Message(
-                arbitration_id=frame.arbitration_id,
-                is_extended_id=frame.is_extended,
-                is_remote_frame=frame.is_remote,
-                is_fd=frame.is_fd,
-                bitrate_switch=frame.brs,
-                data=frame.data,
-                dlc=frame.dlc if frame.is_remote and frame.dlc is not None else None,
-                check=False,
-            )
-        )
+        self._writer.write(message_of(frame))
 
     def close(self) -> None:
         self._writer.close()
