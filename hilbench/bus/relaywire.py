@@ -1,22 +1,35 @@
 """The record a bench node hands to the bus-timing relay of a realtime run (hilbench.nodes.relay):
-one CAN frame in a fixed 72 bytes, on a local stream socket."""
+one CAN frame and the wall time the node sent it, in a fixed 80 bytes, on a local stream
+socket."""
 
 from __future__ import annotations
 
 import struct
+from typing import NamedTuple
 
 import can
 
-__all__ = ["RECORD", "pack_record", "unpack_record"]
+__all__ = ["RECORD", "Record", "pack_record", "unpack_record"]
 
-RECORD = struct.Struct("<BBBBI64s")
-"""One frame from a node to the relay: sender index (BENCH_NODES), flags, DLC, data length,
-identifier, data (padded to 64 bytes)."""
+RECORD = struct.Struct("<dBBBBI64s")
+"""One frame from a node to the relay: the wall time the node sent it (``time.time()``),
+sender index (BENCH_NODES), flags, DLC, data length, identifier, data (padded to 64 bytes)."""
 _EXT, _REMOTE, _FD, _BRS, _ESI = 1, 2, 4, 8, 16
 _CLOCK = 32  # a clock frame the node sent to the host bus itself: not for the medium
 
 
-def pack_record(msg: can.Message, sender: int, *, clock: bool = False) -> bytes:
+class Record(NamedTuple):
+    sender: int
+    """The sender's index in BENCH_NODES."""
+    msg: can.Message
+    clock: bool
+    """A clock frame the node sent to the host bus itself (not for the medium)."""
+    sent: float
+    """The wall time (``time.time()``) the node sent it: when it joins its queue on the
+    medium, however late the relay reads it."""
+
+
+def pack_record(msg: can.Message, sender: int, sent: float, *, clock: bool = False) -> bytes:
     flags = (
         (_CLOCK if clock else 0)
         | (_EXT if msg.is_extended_id else 0)
@@ -26,12 +39,11 @@ def pack_record(msg: can.Message, sender: int, *, clock: bool = False) -> bytes:
         | (_ESI if msg.error_state_indicator else 0)
     )
     data = bytes(msg.data or b"")
-    return RECORD.pack(sender, flags, int(msg.dlc), len(data), msg.arbitration_id, data)
+    return RECORD.pack(sent, sender, flags, int(msg.dlc), len(data), msg.arbitration_id, data)
 
 
-def unpack_record(record: bytes) -> tuple[int, can.Message, bool]:
-    """(sender index, the frame, whether it is a clock frame the node sent directly)."""
-    sender, flags, dlc, length, ident, data = RECORD.unpack(record)
+def unpack_record(record: bytes) -> Record:
+    sent, sender, flags, dlc, length, ident, data = RECORD.unpack(record)
     msg = can.Message(
         arbitration_id=ident,
         is_extended_id=bool(flags & _EXT),
@@ -43,4 +55,4 @@ def unpack_record(record: bytes) -> tuple[int, can.Message, bool]:
         data=None if flags & _REMOTE else data[: min(length, 64)],
         check=False,
     )
-    return sender, msg, bool(flags & _CLOCK)
+    return Record(sender, msg, bool(flags & _CLOCK), sent)

@@ -226,12 +226,19 @@ def relay_line(net: dict[str, Any]) -> str:
     relay, load = net["relay"], net.get("load") or {}
     late = relay.get("late_ms") or {}
     mean = load.get("mean")
-    return (
+    line = (
         f"timed bus: load {'-' if mean is None else f'{mean:.1%}'} mean, "
         f"{net.get('frames')} frames ({net.get('restbus_frames')} restbus); the relay put "
         f"them on the host bus p99 {late.get('p99', 0.0):.2f} ms, max {late.get('max', 0.0):.1f} "
         "ms after their delivery times (network.relay)"
     )
+    if relay.get("kept") is False:
+        line += (
+            f"; NOT KEPT: p99 above {relay.get('kept_bound_ms', 0.0):.1f} ms (a quarter of "
+            "Ts x dilation), the delays are the host's as much as the bus's: raise "
+            "clock.dilation"
+        )
+    return line
 
 
 def realtime_line(rt: dict[str, object]) -> str:

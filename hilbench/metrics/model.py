@@ -160,13 +160,22 @@ class RelayMetrics(_Block):
     """A realtime run's relay (docs/network.md, "The realtime bench on the timed bus"): the
     frames the nodes handed it and it put on the host bus, host-bus sends it retried on a full
     transmit queue, its thread's scheduling, how late each frame went out against its
-    delivery time (ms; what the host's scheduling adds) and what stopped it, if anything."""
+    delivery time (ms; what the host's scheduling adds), how long after each send it read the
+    frame (``intake_ms``), whether that lateness stayed within a quarter of a sample period
+    at p99 (``kept``, against ``kept_bound_ms`` of wall time) and what stopped it, if
+    anything."""
 
     frames_in: int
     frames_out: int
     send_retries: int
     sched: str
     late_ms: LatencySummary
+    intake_ms: LatencySummary | None = None
+    kept: bool | None = None
+    kept_bound_ms: float | None = None
+    send_ms: LatencySummary | None = None
+    wake_ms: LatencySummary | None = None
+    cpu_s: float | None = None
     error: str | None
 
 

@@ -202,7 +202,8 @@ class Recorder(Node):
     def _run(self) -> None:
         if self.relay is not None:
             rt = self.scn.clock.mode == "realtime" and settings().rt != "off"
-            self.relay.start(RELAY_PRIORITY if rt else None)
+            # its own process: the relay must not wait on this one's GIL (nodes.relay)
+            self.relay.start(RELAY_PRIORITY if rt else None, own_process=True)
         self.ready()
         until = self.until
         try:

@@ -213,15 +213,15 @@ def _relay_cost(scn: Scenario, base_dir: Path | None, seconds: float) -> float:
         t, t_cycle, t_end = 0.0, 0.0, max(seconds, 20 * ts)
         while t < t_end:
             for m in per_period:
-                _, out, _ = unpack_record(pack_record(m, 2))
-                core.submit(t, out, "SBW")
+                core.submit(t, unpack_record(pack_record(m, 2, t)).msg, "SBW")
             while t_cycle < t + ts:
                 for m in per_cycle:
-                    core.submit(max(t_cycle, t), unpack_record(pack_record(m, 2))[1], "SBW")
+                    tc = max(t_cycle, t)
+                    core.submit(tc, unpack_record(pack_record(m, 2, tc)).msg, "SBW")
                 t_cycle += cycle
             t += ts
             for _t_del, out in core.take_due(t):
-                a.send(pack_record(out, 0))
+                a.send(pack_record(out, 0, t))
                 with contextlib.suppress(BlockingIOError):
                     b.recv(128)
     finally:

@@ -45,18 +45,27 @@ UNTIMED: dict[str, Any] = {k: v for k, v in TIMED.items() if k != "bus"}
 _runs: dict[tuple[str, bool], BenchResult] = {}
 
 
-#: Dilation per host bus: 1 here; 10 in the VM tier (Python ~12x slower there), which
-#: stretches bench time, bus time included (``auto`` would choose ~150 there from the first
-#: controller step's warm-up, a 7-minute run).
-DILATION = {"socketcan": 10.0}
+#: Dilation per host bus: 1 here; 40 in the VM tier, which stretches bench time, bus time
+#: included.  Python is ~12x slower there, and the tier runs beside the host tier: at 10 the
+#: relay kept the bus with the VM alone but not beside two busy loops (its wake-ups and the
+#: vCPU stalls of ~100 ms came to seconds of lateness; docs/network.md); ``auto`` would choose
+#: ~150 from the first controller step's warm-up, a 7-minute run.  The VM's runs are half as
+#: long (still > 50 commands and > 500 restbus frames).
+DILATION = {"socketcan": 40.0}
+DURATION = {"socketcan": 1.5}
 
 
 def _run(base: Path, interface: str, timed: bool = True) -> BenchResult:
     key = (interface, timed)
     if key not in _runs:
         clock = {"mode": "realtime", "dilation": DILATION.get(interface, 1.0)}
+        overrides = {
+            **(TIMED if timed else UNTIMED),
+            "clock": clock,
+            "duration_s": DURATION.get(interface, TIMED["duration_s"]),
+        }
         _runs[key] = run_bench(
-            load_scenario(PAPER, overrides={**(TIMED if timed else UNTIMED), "clock": clock}),
+            load_scenario(PAPER, overrides=overrides),
             out_dir=base / f"rt-{'timed' if timed else 'untimed'}-{interface}",
             base_dir=PAPER.parent,
             interface=interface,
@@ -97,6 +106,9 @@ def test_bus_log_is_the_medium_record_and_busload_measures_its_load(
     assert isinstance(net, dict)
     relay = net["relay"]
     assert relay["error"] is None
+    # the host kept the bus: 99 % of the frames went out within a quarter of a period of
+    # their delivery times (else the checks below would measure the host, not the bus)
+    assert relay["kept"] is True, (relay["late_ms"], relay["intake_ms"], relay["kept_bound_ms"])
     # every frame the medium carried went onto the host bus, once
     assert relay["frames_out"] == net["frames"]
     assert relay["frames_in"] + net["restbus_frames"] == net["frames"]
@@ -164,3 +176,7 @@ def test_the_run_says_the_bus_load_and_the_relays_lateness_in_one_line(bench_dir
     line = relay_line(net)
     assert line.startswith(f"timed bus: load {net['load']['mean']:.1%} mean, {net['frames']} ")
     assert f"p99 {net['relay']['late_ms']['p99']:.2f} ms" in line
+    assert "NOT KEPT" not in line
+    late = {**net, "relay": {**net["relay"], "kept": False, "kept_bound_ms": 5.0}}
+    assert "NOT KEPT: p99 above 5.0 ms" in relay_line(late)
+    assert "raise clock.dilation" in relay_line(late)
