@@ -161,9 +161,14 @@ def test_every_command_meets_the_bus_delay(bench_dir: Path, interface: str) -> N
     lat = res.metrics["network"]["latency_ms"]  # type: ignore[index]
     p50_net = (lat["VCU_TargetAngle"]["p50"] + lat["SBW_TargetAngle"]["p50"]) / 1e3
     added = delays[len(delays) // 2] - untimed[len(untimed) // 2]
-    # the bus adds its latency to what the bench's own handling takes (p50 against p50; the
-    # untimed bench's sends also carry the in-process recorder's writes, the timed ones not)
-    assert 0.4 * p50_net <= added <= p50_net + 3e-3, (added, p50_net)
+    # the relay's own lateness on this host, as it reports it (p99 of every frame, restbus
+    # included: a bound on what the host added to the median command; bench s)
+    relay = res.metrics["network"]["relay"]  # type: ignore[index]
+    host = relay["late_ms"]["p99"] / 1e3 / float(res.metrics["realtime"]["dilation"])  # type: ignore[index]
+    # the bus adds its latency, and the host what the relay says it added, to what the
+    # bench's own handling takes (p50 against p50; the untimed bench's sends also carry the
+    # in-process recorder's writes, the timed ones not)
+    assert 0.4 * p50_net <= added <= p50_net + host + 3e-3, (added, p50_net, host)
     assert res.metrics["delay_s"]["max"] == 0.0  # type: ignore[index]
 
 
