@@ -423,10 +423,7 @@ class BusRelay:
         the relay's process when it ran in one)."""
         if self._child_summary is not None:
             return self._child_summary
-        out = self._own_summary()["network"]
-        if self.error is not None:
-            out["relay"]["error"] = str(self.error)  # type: ignore[index]
-        return out
+        return self._own_summary()["network"]
 
     def _own_summary(self) -> dict[str, dict[str, object]]:
         out = self.core.net.summary()
